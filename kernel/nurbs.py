@@ -11,6 +11,10 @@ Conventions follow OpenCascade (``Geom_BSplineCurve`` / ``Geom_BSplineSurface``)
   ``knots[i]`` the first pole used is ``sum(mults[:i+1]) - mults[0]`` (OCC's
   ``BSplCLib::PoleIndex``), which fixes which pole belongs to which basis function.
 * Weights, when given, are strictly positive; ``None`` means a polynomial spline.
+* At a knot, evaluation takes the span to its right (right-continuous derivatives), except at the
+  end of the domain, which belongs to the last span; for periodic splines too, as OCC does.
+  Periodic parameters outside the domain are wrapped into it; non-periodic ones extrapolate
+  the end spans.
 
 Evaluation uses the Cox-de Boor recurrence for basis functions and their derivatives
 (Piegl & Tiller, *The NURBS Book*, A2.3), vectorised over arrays of parameters, and the
@@ -196,8 +200,13 @@ class _Direction:
         u = np.asarray(u, dtype=float)
         if self.periodic:
             a, b = self.knots[0], self.knots[-1]
-            u = a + np.mod(u - a, b - a)
-            u = np.where(u >= b, a, u)  # mod may round up to the period
+            # wrap only what is outside [a, b]: a + mod(u - a, T) may round a knot down, and OCC
+            # evaluates u == b on the last span (the left limit), as a non-periodic spline would
+            outside = (u < a) | (u > b)
+            if np.any(outside):
+                w = a + np.mod(u - a, b - a)
+                w = np.where(w >= b, a, w)  # mod may round up to the period
+                u = np.where(outside, w, u)
         span = np.searchsorted(self.flat, u, side="right") - 1
         span = np.clip(span, self.first, self.last)
         return u, span

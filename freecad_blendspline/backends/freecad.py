@@ -1,0 +1,233 @@
+"""Backend over FreeCAD's ``Part`` module (the OCCT that FreeCAD ships, 7.6 in FreeCAD 0.20).
+
+Outside FreeCAD, :func:`import_freecad` makes FreeCAD importable from an ordinary Python 3.11 by
+adding the lib folder of Debian's ``freecad-python3`` package (or ``$FREECAD_LIB``) to
+``sys.path``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from typing import Any, Sequence
+
+import numpy as np
+
+from kernel.errors import BadInputError
+from kernel.nurbs import NurbsCurve, NurbsSurface
+
+from . import FaceInfo
+from ._quadric_map import frame_of_quadric, quadric_from_evaluator
+
+__all__ = ["FreeCADBackend", "import_freecad", "FREECAD_LIB_CANDIDATES"]
+
+FREECAD_LIB_CANDIDATES = (
+    "/usr/lib/freecad-python3/lib",  # Debian / Ubuntu freecad-python3 (0.20)
+    "/usr/lib/freecad/lib",
+    "/usr/local/lib/freecad-python3/lib",
+    "/usr/local/lib",
+)
+
+
+def import_freecad():
+    """Import and return the ``FreeCAD`` module, finding Debian's install if needed.
+
+    Raises ImportError with what to install when FreeCAD cannot be found.
+    """
+    try:
+        import FreeCAD  # noqa: F401
+        return sys.modules["FreeCAD"]
+    except ImportError:
+        pass
+    candidates = [os.environ["FREECAD_LIB"]] if os.environ.get("FREECAD_LIB") else []
+    candidates += list(FREECAD_LIB_CANDIDATES)
+    for path in candidates:
+        if os.path.isfile(os.path.join(path, "FreeCAD.so")):
+            if path not in sys.path:
+                sys.path.append(path)
+            import FreeCAD  # noqa: F401
+            return sys.modules["FreeCAD"]
+    raise ImportError(
+        "FreeCAD is not importable: install Debian's FreeCAD 0.20 with "
+        "'apt-get install freecad-python3', or set FREECAD_LIB to the folder holding FreeCAD.so "
+        f"(looked in: {', '.join(candidates)})")
+
+
+_FreeCAD = import_freecad()
+import Part  # noqa: E402  (needs FreeCAD on sys.path first)
+
+_Vector = _FreeCAD.Vector
+
+_SURFACE_KINDS = {"Plane": "plane", "Cylinder": "cylinder", "Cone": "cone", "Sphere": "sphere",
+                  "Toroid": "torus", "BSplineSurface": "bspline"}
+
+
+def _vec(p: Sequence[float]):
+    return _Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+class FreeCADBackend:
+    """The :class:`~freecad_blendspline.backends.Backend` over FreeCAD's Part module."""
+
+    name = "freecad"
+
+    # ------------------------------------------------------------------ curves
+    def curve_to_native(self, curve: NurbsCurve):
+        if curve.dim != 3:
+            raise BadInputError(f"FreeCAD curves are 3-D; this curve has dimension {curve.dim}")
+        native = Part.BSplineCurve()
+        weights = None if curve.weights is None else [float(w) for w in curve.weights]
+        native.buildFromPolesMultsKnots([_vec(p) for p in curve.poles], [int(m) for m in curve.mults],
+                                        [float(k) for k in curve.knots], curve.periodic, curve.degree,
+                                        weights, False)
+        return native
+
+    def curve_from_native(self, native) -> NurbsCurve:
+        weights = native.getWeights() if native.isRational() else None
+        return NurbsCurve(native.Degree, native.getKnots(), native.getMultiplicities(),
+                          [tuple(p) for p in native.getPoles()], weights, native.isPeriodic())
+
+    # ------------------------------------------------------------------ surfaces
+    def surface_to_native(self, surface: NurbsSurface):
+        if surface.dim != 3:
+            raise BadInputError(f"FreeCAD surfaces are 3-D; this surface has dimension {surface.dim}")
+        native = Part.BSplineSurface()
+        poles = [[_vec(p) for p in row] for row in surface.poles]
+        weights = None if surface.weights is None else surface.weights.tolist()
+        native.buildFromPolesMultsKnots(
+            poles, [int(m) for m in surface.mults_u], [int(m) for m in surface.mults_v],
+            [float(k) for k in surface.knots_u], [float(k) for k in surface.knots_v],
+            surface.periodic[0], surface.periodic[1], surface.degree[0], surface.degree[1], weights)
+        return native
+
+    def surface_from_native(self, native) -> NurbsSurface:
+        if not isinstance(native, Part.BSplineSurface):
+            raise BadInputError(f"not a B-spline surface: {type(native).__name__}")
+        poles = np.array([[tuple(p) for p in row] for row in native.getPoles()])
+        weights = None
+        if native.isURational() or native.isVRational():
+            weights = np.array(native.getWeights())
+        return NurbsSurface((native.UDegree, native.VDegree), native.getUKnots(), native.getUMultiplicities(),
+                            native.getVKnots(), native.getVMultiplicities(), poles, weights,
+                            (native.isUPeriodic(), native.isVPeriodic()))
+
+    def quadric_to_native(self, quadric: Any):
+        """FreeCAD's analytic surface (``Part.Plane`` ... ``Part.Toroid``) of a kernel quadric,
+        built in the canonical frame and moved by the quadric's frame (a mirror for a left-handed
+        frame), so that its parametrisation is OCC's for that frame."""
+        kind, frame, params = frame_of_quadric(quadric)
+        if kind == "plane":
+            native = Part.Plane()
+        elif kind == "cylinder":
+            native = Part.Cylinder()
+            native.Radius = params["radius"]
+        elif kind == "cone":
+            # canonical cone: apex at the origin, opening along +Z, reference radius 0 at the apex
+            a = params["half_angle"]
+            native = Part.Cone(_Vector(0, 0, 0), _Vector(0, 0, 1), 0.0, math.tan(a))
+        elif kind == "sphere":
+            native = Part.Sphere()
+            native.Radius = params["radius"]
+        elif kind == "torus":
+            native = Part.Toroid()
+            native.MajorRadius = params["major_radius"]
+            native.MinorRadius = params["minor_radius"]
+        else:
+            raise BadInputError(f"not a quadric: {quadric!r}")
+        x, y_dir, z, o = (np.asarray(frame.x_dir, float), np.asarray(frame.y_dir, float),
+                          np.asarray(frame.z_dir, float), np.asarray(frame.origin, float))
+        m = _FreeCAD.Matrix()
+        m.A11, m.A21, m.A31 = x
+        m.A12, m.A22, m.A32 = y_dir
+        m.A13, m.A23, m.A33 = z
+        m.A14, m.A24, m.A34 = o
+        native.transform(m)
+        return native
+
+    # ------------------------------------------------------------------ evaluation by OCC
+    def evaluate_surface(self, native, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        out = np.array([tuple(native.value(float(a), float(b))) for a, b in zip(u.ravel(), v.ravel())])
+        return out.reshape(u.shape + (3,))
+
+    def surface_derivatives(self, native, u: float, v: float) -> tuple[np.ndarray, ...]:
+        """(S, Su, Sv, Suu, Svv, Suv) by OCC through FreeCAD's ``getDN``."""
+        u, v = float(u), float(v)
+        get = lambda i, j: np.array(tuple(native.getDN(u, v, i, j)))  # noqa: E731
+        return (np.array(tuple(native.value(u, v))), get(1, 0), get(0, 1), get(2, 0), get(0, 2), get(1, 1))
+
+    def curve_derivatives(self, native, u: float) -> tuple[np.ndarray, ...]:
+        u = float(u)
+        return (np.array(tuple(native.value(u))),) + tuple(
+            np.array(tuple(native.getDN(u, k))) for k in (1, 2, 3))
+
+    def distance_to_surface(self, native, points: np.ndarray) -> np.ndarray:
+        pts = np.asarray(points, float).reshape(-1, 3)
+        out = np.array([native.projectPoint(_vec(p), "LowerDistance") for p in pts], dtype=float)
+        return out.reshape(np.shape(points)[:-1])
+
+    # ------------------------------------------------------------------ topology
+    def face_from_surface(self, surface: Any, tolerance: float = 1e-7):
+        native = self.surface_to_native(surface) if isinstance(surface, NurbsSurface) else surface
+        try:
+            return Part.Face(native)
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not make a face from the surface: {exc}") from None
+
+    def edge_from_curve(self, curve: Any):
+        native = self.curve_to_native(curve) if isinstance(curve, NurbsCurve) else curve
+        return native.toShape()
+
+    def compound(self, shapes: Sequence[Any]):
+        return Part.makeCompound(list(shapes))
+
+    def faces(self, shape) -> list:
+        return list(shape.Faces)
+
+    def face_info(self, face) -> FaceInfo:
+        surf = face.Surface
+        kind = _SURFACE_KINDS.get(type(surf).__name__, "other")
+        info = FaceInfo(surface=kind, quadric=None, nurbs=None, reversed=face.Orientation == "Reversed",
+                        bounds=tuple(face.ParameterRange))
+        evaluate = lambda u, v: np.array(tuple(surf.value(float(u), float(v))))  # noqa: E731
+        if kind == "plane":
+            info["quadric"] = quadric_from_evaluator("plane", evaluate)
+        elif kind in ("cylinder", "sphere"):
+            info["quadric"] = quadric_from_evaluator(kind, evaluate, radius=surf.Radius)
+        elif kind == "cone":
+            info["quadric"] = quadric_from_evaluator(kind, evaluate, half_angle=_cone_semi_angle(surf),
+                                                     ref_radius=surf.Radius)
+        elif kind == "torus":
+            info["quadric"] = quadric_from_evaluator(kind, evaluate, major_radius=surf.MajorRadius,
+                                                     minor_radius=surf.MinorRadius)
+        elif kind == "bspline":
+            info["nurbs"] = self.surface_from_native(surf)
+        return info
+
+    def face_surface(self, face):
+        return face.Surface
+
+    def is_valid(self, shape) -> bool:
+        return bool(shape.isValid())
+
+    # ------------------------------------------------------------------ exchange
+    def write_step(self, shape, path: str) -> None:
+        shape.exportStep(os.fspath(path))
+        if not os.path.isfile(path):
+            raise OSError(f"FreeCAD could not write {path}")
+
+    def read_step(self, path: str):
+        if not os.path.isfile(path):
+            raise BadInputError(f"no such STEP file: {path}")
+        return Part.read(os.fspath(path))
+
+    def read_brep(self, path: str):
+        shape = Part.Shape()
+        shape.read(os.fspath(path))
+        return shape
+
+
+def _cone_semi_angle(surf) -> float:
+    """FreeCAD 0.20's Part.Cone has ``SemiAngle``; the sign tells which way it opens."""
+    return float(surf.SemiAngle)

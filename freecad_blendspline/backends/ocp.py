@@ -1,0 +1,275 @@
+"""Backend over OCP (cadquery-ocp): kernel NURBS and quadrics <-> OCCT ``Geom`` and ``TopoDS``."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Sequence
+
+import numpy as np
+
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepTools import BRepTools
+from OCP.Geom import (Geom_BSplineCurve, Geom_BSplineSurface, Geom_ConicalSurface,
+                      Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface,
+                      Geom_ToroidalSurface)
+from OCP.GeomAbs import (GeomAbs_BSplineSurface, GeomAbs_Cone, GeomAbs_Cylinder, GeomAbs_Plane,
+                         GeomAbs_Sphere, GeomAbs_Torus)
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
+from OCP.IFSelect import IFSelect_RetDone
+from OCP.Interface import Interface_Static
+from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
+from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array2OfPnt
+from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
+from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape
+
+from kernel.errors import BadInputError
+from kernel.nurbs import NurbsCurve, NurbsSurface
+
+from . import FaceInfo
+from ._quadric_map import frame_of_quadric, quadric_from_evaluator
+
+__all__ = ["OcpBackend"]
+
+
+def _real_array(values: Sequence[float]) -> TColStd_Array1OfReal:
+    arr = TColStd_Array1OfReal(1, len(values))
+    for i, x in enumerate(values):
+        arr.SetValue(i + 1, float(x))
+    return arr
+
+
+def _int_array(values: Sequence[int]) -> TColStd_Array1OfInteger:
+    arr = TColStd_Array1OfInteger(1, len(values))
+    for i, x in enumerate(values):
+        arr.SetValue(i + 1, int(x))
+    return arr
+
+
+def _ax3(frame: Any) -> gp_Ax3:
+    ax = gp_Ax3(gp_Pnt(*frame.origin), gp_Dir(*frame.z_dir), gp_Dir(*frame.x_dir))
+    if not frame.direct:
+        ax.YReverse()
+    return ax
+
+
+class OcpBackend:
+    """The :class:`~freecad_blendspline.backends.Backend` over OCP."""
+
+    name = "ocp"
+
+    # ------------------------------------------------------------------ curves
+    def curve_to_native(self, curve: NurbsCurve) -> Geom_BSplineCurve:
+        if curve.dim != 3:
+            raise BadInputError(f"OCC curves are 3-D; this curve has dimension {curve.dim}")
+        poles = TColgp_Array1OfPnt(1, curve.n_poles)
+        for i, p in enumerate(curve.poles):
+            poles.SetValue(i + 1, gp_Pnt(*map(float, p)))
+        knots, mults = _real_array(curve.knots), _int_array(curve.mults)
+        if curve.weights is None:
+            return Geom_BSplineCurve(poles, knots, mults, curve.degree, curve.periodic)
+        return Geom_BSplineCurve(poles, _real_array(curve.weights), knots, mults, curve.degree,
+                                 curve.periodic)
+
+    def curve_from_native(self, native: Geom_BSplineCurve) -> NurbsCurve:
+        n = native.NbPoles()
+        poles = [native.Pole(i).Coord() for i in range(1, n + 1)]
+        weights = [native.Weight(i) for i in range(1, n + 1)] if native.IsRational() else None
+        knots = [native.Knot(i) for i in range(1, native.NbKnots() + 1)]
+        mults = [native.Multiplicity(i) for i in range(1, native.NbKnots() + 1)]
+        return NurbsCurve(native.Degree(), knots, mults, poles, weights, native.IsPeriodic())
+
+    # ------------------------------------------------------------------ surfaces
+    def surface_to_native(self, surface: NurbsSurface) -> Geom_BSplineSurface:
+        if surface.dim != 3:
+            raise BadInputError(f"OCC surfaces are 3-D; this surface has dimension {surface.dim}")
+        nu, nv = surface.shape
+        poles = TColgp_Array2OfPnt(1, nu, 1, nv)
+        for i in range(nu):
+            for j in range(nv):
+                poles.SetValue(i + 1, j + 1, gp_Pnt(*map(float, surface.poles[i, j])))
+        args = (_real_array(surface.knots_u), _real_array(surface.knots_v),
+                _int_array(surface.mults_u), _int_array(surface.mults_v),
+                surface.degree[0], surface.degree[1], surface.periodic[0], surface.periodic[1])
+        if surface.weights is None:
+            return Geom_BSplineSurface(poles, *args)
+        weights = TColStd_Array2OfReal(1, nu, 1, nv)
+        for i in range(nu):
+            for j in range(nv):
+                weights.SetValue(i + 1, j + 1, float(surface.weights[i, j]))
+        return Geom_BSplineSurface(poles, weights, *args)
+
+    def surface_from_native(self, native: Any) -> NurbsSurface:
+        native = self._as_bspline_surface(native)
+        nu, nv = native.NbUPoles(), native.NbVPoles()
+        poles = np.array([[native.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+        weights = None
+        if native.IsURational() or native.IsVRational():
+            weights = np.array([[native.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+        ku = [native.UKnot(i) for i in range(1, native.NbUKnots() + 1)]
+        mu = [native.UMultiplicity(i) for i in range(1, native.NbUKnots() + 1)]
+        kv = [native.VKnot(i) for i in range(1, native.NbVKnots() + 1)]
+        mv = [native.VMultiplicity(i) for i in range(1, native.NbVKnots() + 1)]
+        return NurbsSurface((native.UDegree(), native.VDegree()), ku, mu, kv, mv, poles, weights,
+                            (native.IsUPeriodic(), native.IsVPeriodic()))
+
+    @staticmethod
+    def _as_bspline_surface(native: Any) -> Geom_BSplineSurface:
+        # OCP hands out the most derived Geom type, so an isinstance check is enough
+        if not isinstance(native, Geom_BSplineSurface):
+            raise BadInputError(f"not a B-spline surface: {type(native).__name__}")
+        return native
+
+    def quadric_to_native(self, quadric: Any) -> Any:
+        """OCC's analytic surface (``Geom_Plane`` ... ``Geom_ToroidalSurface``) of a kernel quadric."""
+        kind, frame, params = frame_of_quadric(quadric)
+        ax = _ax3(frame)
+        if kind == "plane":
+            return Geom_Plane(ax)
+        if kind == "cylinder":
+            return Geom_CylindricalSurface(ax, params["radius"])
+        if kind == "cone":
+            return Geom_ConicalSurface(ax, params["half_angle"], 0.0)
+        if kind == "sphere":
+            return Geom_SphericalSurface(ax, params["radius"])
+        if kind == "torus":
+            return Geom_ToroidalSurface(ax, params["major_radius"], params["minor_radius"])
+        raise BadInputError(f"not a quadric: {quadric!r}")
+
+    # ------------------------------------------------------------------ evaluation by OCC
+    def evaluate_surface(self, native: Any, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """OCC's own ``D0`` at each (u, v); shape ``u.shape + (3,)``."""
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        out = np.empty(u.shape + (3,))
+        flat = out.reshape(-1, 3)
+        p = gp_Pnt()
+        for k, (a, b) in enumerate(zip(u.ravel(), v.ravel())):
+            native.D0(float(a), float(b), p)
+            flat[k] = p.X(), p.Y(), p.Z()
+        return out
+
+    def surface_derivatives(self, native: Any, u: float, v: float) -> tuple[np.ndarray, ...]:
+        """OCC's ``D2``: (S, Su, Sv, Suu, Svv, Suv) at one parameter pair."""
+        p = gp_Pnt()
+        vecs = [gp_Vec() for _ in range(5)]
+        native.D2(float(u), float(v), p, *vecs)
+        return (np.array(p.Coord()),) + tuple(np.array(w.Coord()) for w in vecs)
+
+    def curve_derivatives(self, native: Any, u: float) -> tuple[np.ndarray, ...]:
+        """OCC's ``D3``: (C, C', C'', C''') at one parameter."""
+        p = gp_Pnt()
+        vecs = [gp_Vec() for _ in range(3)]
+        native.D3(float(u), p, *vecs)
+        return (np.array(p.Coord()),) + tuple(np.array(w.Coord()) for w in vecs)
+
+    def distance_to_surface(self, native: Any, points: np.ndarray) -> np.ndarray:
+        """Distance of each point to the (untrimmed) surface by ``GeomAPI_ProjectPointOnSurf``."""
+        pts = np.asarray(points, float).reshape(-1, 3)
+        out = np.empty(len(pts))
+        proj = GeomAPI_ProjectPointOnSurf()
+        u0, u1, v0, v1 = native.Bounds()
+        big = 1e6
+        proj.Init(native, max(u0, -big), min(u1, big), max(v0, -big), min(v1, big))
+        for k, p in enumerate(pts):
+            proj.Perform(gp_Pnt(*map(float, p)))
+            if not proj.IsDone() or proj.NbPoints() == 0:
+                out[k] = np.inf
+            else:
+                out[k] = proj.LowerDistance()
+        return out.reshape(np.shape(points)[:-1])
+
+    # ------------------------------------------------------------------ topology
+    def face_from_surface(self, surface: Any, tolerance: float = 1e-7) -> Any:
+        """A face with the natural bounds of ``surface`` (kernel NURBS, quadric patch or native)."""
+        native = self.surface_to_native(surface) if isinstance(surface, NurbsSurface) else surface
+        maker = BRepBuilderAPI_MakeFace(native, tolerance)
+        if not maker.IsDone():
+            raise BadInputError(f"OCC could not make a face from the surface (error {maker.Error()})")
+        return maker.Face()
+
+    def edge_from_curve(self, curve: Any) -> Any:
+        native = self.curve_to_native(curve) if isinstance(curve, NurbsCurve) else curve
+        maker = BRepBuilderAPI_MakeEdge(native)
+        if not maker.IsDone():
+            raise BadInputError(f"OCC could not make an edge from the curve (error {maker.Error()})")
+        return maker.Edge()
+
+    def compound(self, shapes: Sequence[Any]) -> TopoDS_Compound:
+        comp = TopoDS_Compound()
+        builder = BRep_Builder()
+        builder.MakeCompound(comp)
+        for s in shapes:
+            builder.Add(comp, s)
+        return comp
+
+    def faces(self, shape: Any) -> list:
+        out = []
+        exp = TopExp_Explorer(shape, TopAbs_FACE)
+        while exp.More():
+            out.append(TopoDS.Face_s(exp.Current()))
+            exp.Next()
+        return out
+
+    def face_info(self, face: Any) -> FaceInfo:
+        adaptor = BRepAdaptor_Surface(face, False)
+        kind = adaptor.GetType()
+        info = FaceInfo(surface="other", quadric=None, nurbs=None,
+                        reversed=face.Orientation() == TopAbs_REVERSED,
+                        bounds=(adaptor.FirstUParameter(), adaptor.LastUParameter(),
+                                adaptor.FirstVParameter(), adaptor.LastVParameter()))
+        evaluate = lambda u, v: np.array(adaptor.Value(float(u), float(v)).Coord())  # noqa: E731
+        if kind == GeomAbs_Plane:
+            info.update(surface="plane", quadric=quadric_from_evaluator("plane", evaluate))
+        elif kind == GeomAbs_Cylinder:
+            info.update(surface="cylinder", quadric=quadric_from_evaluator(
+                "cylinder", evaluate, radius=adaptor.Cylinder().Radius()))
+        elif kind == GeomAbs_Cone:
+            c = adaptor.Cone()
+            info.update(surface="cone", quadric=quadric_from_evaluator(
+                "cone", evaluate, half_angle=c.SemiAngle(), ref_radius=c.RefRadius()))
+        elif kind == GeomAbs_Sphere:
+            info.update(surface="sphere", quadric=quadric_from_evaluator(
+                "sphere", evaluate, radius=adaptor.Sphere().Radius()))
+        elif kind == GeomAbs_Torus:
+            t = adaptor.Torus()
+            info.update(surface="torus", quadric=quadric_from_evaluator(
+                "torus", evaluate, major_radius=t.MajorRadius(), minor_radius=t.MinorRadius()))
+        elif kind == GeomAbs_BSplineSurface:
+            info.update(surface="bspline", nurbs=self.surface_from_native(adaptor.BSpline()))
+        return info
+
+    def face_surface(self, face: Any) -> Any:
+        """The face's underlying native surface (``BRep_Tool::Surface``)."""
+        return BRep_Tool.Surface_s(face)
+
+    def is_valid(self, shape: Any) -> bool:
+        return bool(BRepCheck_Analyzer(shape).IsValid())
+
+    # ------------------------------------------------------------------ exchange
+    def write_step(self, shape: Any, path: str) -> None:
+        writer = STEPControl_Writer()
+        Interface_Static.SetCVal_s("write.step.unit", "MM")
+        if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
+            raise BadInputError("OCC's STEP writer could not transfer the shape")
+        if writer.Write(os.fspath(path)) != IFSelect_RetDone:
+            raise OSError(f"OCC's STEP writer could not write {path}")
+
+    def read_step(self, path: str) -> TopoDS_Shape:
+        if not os.path.isfile(path):
+            raise BadInputError(f"no such STEP file: {path}")
+        reader = STEPControl_Reader()
+        if reader.ReadFile(os.fspath(path)) != IFSelect_RetDone:
+            raise BadInputError(f"OCC's STEP reader could not read {path}")
+        reader.TransferRoots()
+        return reader.OneShape()
+
+    def read_brep(self, path: str) -> TopoDS_Shape:
+        shape = TopoDS_Shape()
+        if not BRepTools.Read_s(shape, os.fspath(path), BRep_Builder()):
+            raise BadInputError(f"OCC could not read the BREP file {path}")
+        return shape
