@@ -36,7 +36,7 @@ def quadrics_round_trip(out_dir: str, backend_name: str = "ocp") -> list[dict]:
     from kernel.quadrics import quadric_from_dict
 
     from .backends import get_backend
-    from .jobs import measure_quadric_nurbs
+    from .jobs import has_full_turn, measure_quadric_nurbs
 
     backend = get_backend(backend_name)
     os.makedirs(out_dir, exist_ok=True)
@@ -45,7 +45,7 @@ def quadrics_round_trip(out_dir: str, backend_name: str = "ocp") -> list[dict]:
     for spec, u_range, v_range in DEMO_QUADRICS:
         q = quadric_from_dict(spec)
         t0 = time.perf_counter()
-        nurbs = q.to_nurbs(u_range, v_range)
+        nurbs = q.to_nurbs(u_range, v_range, periodic=has_full_turn(spec["type"], u_range, v_range))
         seconds = time.perf_counter() - t0
         quadrics.append((q, spec, u_range, v_range, seconds))
         nurbs_list.append(nurbs)
@@ -77,7 +77,8 @@ def quadrics_round_trip(out_dir: str, backend_name: str = "ocp") -> list[dict]:
 
 
 def format_table(rows: list[dict]) -> str:
-    head = ("surface", "degree", "poles", "rational w/r", "pole Δ", "weight Δ", "knot Δ", "max dist to OCC analytic")
+    head = ("surface", "degree", "poles", "rational w/r", "pole Δ rel", "weight Δ rel", "knot Δ rel",
+            "max dist to OCC analytic")
     lines = [" | ".join(head), " | ".join("-" * len(h) for h in head)]
     fmt = lambda x: "-" if x is None else f"{x:.1e}"  # noqa: E731
     for r in rows:

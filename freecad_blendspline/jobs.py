@@ -31,7 +31,7 @@ JOB_FORMAT = "blendspline/1"
 REPORT_FORMAT = "blendspline-report/1"
 
 __all__ = ["JOB_FORMAT", "REPORT_FORMAT", "JobContext", "JobResult", "JOBS", "run_job_file", "run_job",
-           "face_record", "measure_quadric_nurbs"]
+           "face_record", "measure_quadric_nurbs", "has_full_turn"]
 
 
 @dataclass
@@ -136,6 +136,15 @@ def measure_quadric_nurbs(quadric: Any, nurbs: NurbsSurface, u_range: tuple[floa
     return float(max(dist.max(), corner_err.max())), int(pts.shape[0] + 4)
 
 
+def has_full_turn(kind: str, u_range: tuple[float, float], v_range: tuple[float, float]) -> bool:
+    """True when a circular direction of the patch is a whole turn (u for surfaces of
+    revolution, also v for a torus)."""
+    full = lambda r: abs((r[1] - r[0]) - 2.0 * math.pi) <= 1e-12 * 2.0 * math.pi  # noqa: E731
+    if kind == "plane":
+        return False
+    return full(u_range) or (kind == "torus" and full(v_range))
+
+
 # --------------------------------------------------------------------------- jobs
 
 
@@ -153,7 +162,9 @@ def job_nurbs_of_quadric(job: dict, ctx: JobContext) -> JobResult:
     u_range = range_field(job, "u_range", default_u)
     v_range = range_field(job, "v_range", default_v)
     tolerance = number_field(job, "tolerance", 1e-9, positive=True)
-    nurbs = quadric.to_nurbs(u_range, v_range)
+    # a full turn is written in the periodic form: OCC's STEP reader turns a closed clamped
+    # direction into a periodic one anyway, so this is the form that survives the round trip
+    nurbs = quadric.to_nurbs(u_range, v_range, periodic=has_full_turn(kind, u_range, v_range))
     measured, samples = measure_quadric_nurbs(quadric, nurbs, u_range, v_range, ctx.backend)
     cert = Certificate(
         tolerance=tolerance, bound=0.0, measured=measured, samples=samples, exact=True,
@@ -180,6 +191,7 @@ def run_job(job: Any, ctx: JobContext, out_path: str | None) -> tuple[int, dict]
     """Run one parsed job; returns (exit code, report dict).  Writes the STEP on success only."""
     start = time.perf_counter()
     name = job.get("job") if isinstance(job, dict) else None
+    name = name if isinstance(name, str) else None
     report: dict[str, Any] = {"format": REPORT_FORMAT, "job": name, "ok": False, "error": None,
                               "faces": [], "certificate": None, "max_radius": None, "seconds": 0.0}
     code = 0
@@ -225,8 +237,8 @@ def run_job_file(job_path: str, out_path: str | None = None, report_path: str | 
     code: int
     try:
         with open(job_path, encoding="utf-8") as fh:
-            job = json.load(fh)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            job = json.load(fh, parse_constant=_reject_constant)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, ValueError) as exc:
         code = 2
         report = {"format": REPORT_FORMAT, "job": None, "ok": False,
                   "error": _error("bad_input", f"cannot read the job file {job_path}: {exc}"),
@@ -238,7 +250,8 @@ def run_job_file(job_path: str, out_path: str | None = None, report_path: str | 
             from .backends import get_backend
             ctx = JobContext(backend=get_backend(backend), base_dir=os.path.dirname(os.path.abspath(job_path)))
         except Exception as exc:  # the backend itself could not be loaded
-            code, report = 1, {"format": REPORT_FORMAT, "job": job.get("job") if isinstance(job, dict) else None,
+            name = job.get("job") if isinstance(job, dict) else None
+            code, report = 1, {"format": REPORT_FORMAT, "job": name if isinstance(name, str) else None,
                                "ok": False, "error": _error("internal", f"backend {backend!r}: {exc}"),
                                "faces": [], "certificate": None, "max_radius": None, "seconds": 0.0}
         else:
@@ -247,6 +260,10 @@ def run_job_file(job_path: str, out_path: str | None = None, report_path: str | 
         json.dump(report, fh, indent=2, allow_nan=False, default=_json_default)
         fh.write("\n")
     return code
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number (JSON has no NaN or infinity)")
 
 
 def _json_default(obj: Any) -> Any:

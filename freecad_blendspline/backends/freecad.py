@@ -113,9 +113,10 @@ class FreeCADBackend:
                             (native.isUPeriodic(), native.isVPeriodic()))
 
     def quadric_to_native(self, quadric: Any):
-        """FreeCAD's analytic surface (``Part.Plane`` ... ``Part.Toroid``) of a kernel quadric,
-        built in the canonical frame and moved by the quadric's frame (a mirror for a left-handed
-        frame), so that its parametrisation is OCC's for that frame."""
+        """FreeCAD's analytic surface (``Part.Plane`` ... ``Part.Toroid``) of a kernel quadric:
+        built near the origin, its frame recognised from its own evaluation, then moved onto the
+        quadric's frame (a mirror for a left-handed frame), so that its parametrisation is OCC's
+        for the quadric's frame."""
         kind, frame, params = frame_of_quadric(quadric)
         if kind == "plane":
             native = Part.Plane()
@@ -123,7 +124,7 @@ class FreeCADBackend:
             native = Part.Cylinder()
             native.Radius = params["radius"]
         elif kind == "cone":
-            # canonical cone: apex at the origin, opening along +Z, reference radius 0 at the apex
+            # apex at the origin, opening along +Z, reference radius 0 at the apex
             a = params["half_angle"]
             native = Part.Cone(_Vector(0, 0, 0), _Vector(0, 0, 1), 0.0, math.tan(a))
         elif kind == "sphere":
@@ -135,15 +136,26 @@ class FreeCADBackend:
             native.MinorRadius = params["minor_radius"]
         else:
             raise BadInputError(f"not a quadric: {quadric!r}")
-        x, y_dir, z, o = (np.asarray(frame.x_dir, float), np.asarray(frame.y_dir, float),
-                          np.asarray(frame.z_dir, float), np.asarray(frame.origin, float))
-        m = _FreeCAD.Matrix()
-        m.A11, m.A21, m.A31 = x
-        m.A12, m.A22, m.A32 = y_dir
-        m.A13, m.A23, m.A33 = z
-        m.A14, m.A24, m.A34 = o
+        # move whatever frame FreeCAD chose (its two-point cone picks its own X) onto ours:
+        # M = A_target A_native^-1, a mirror when the target frame is left-handed
+        built = quadric_from_evaluator(kind, lambda u, v: np.array(tuple(native.value(float(u), float(v)))),
+                                       **self._scalars(kind, native))
+        matrix = _frame_matrix(frame) @ np.linalg.inv(_frame_matrix(built.frame))
+        m = _FreeCAD.Matrix(*matrix.ravel().tolist())
         native.transform(m)
         return native
+
+    @staticmethod
+    def _scalars(kind: str, surf) -> dict:
+        if kind == "plane":
+            return {"axis": np.array(tuple(surf.Axis))}
+        if kind in ("cylinder", "sphere"):
+            return {"radius": surf.Radius}
+        if kind == "cone":
+            return {"half_angle": _cone_semi_angle(surf), "ref_radius": surf.Radius}
+        if kind == "torus":
+            return {"major_radius": surf.MajorRadius, "minor_radius": surf.MinorRadius}
+        return {}
 
     # ------------------------------------------------------------------ evaluation by OCC
     def evaluate_surface(self, native, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -191,16 +203,8 @@ class FreeCADBackend:
         info = FaceInfo(surface=kind, quadric=None, nurbs=None, reversed=face.Orientation == "Reversed",
                         bounds=tuple(face.ParameterRange))
         evaluate = lambda u, v: np.array(tuple(surf.value(float(u), float(v))))  # noqa: E731
-        if kind == "plane":
-            info["quadric"] = quadric_from_evaluator("plane", evaluate)
-        elif kind in ("cylinder", "sphere"):
-            info["quadric"] = quadric_from_evaluator(kind, evaluate, radius=surf.Radius)
-        elif kind == "cone":
-            info["quadric"] = quadric_from_evaluator(kind, evaluate, half_angle=_cone_semi_angle(surf),
-                                                     ref_radius=surf.Radius)
-        elif kind == "torus":
-            info["quadric"] = quadric_from_evaluator(kind, evaluate, major_radius=surf.MajorRadius,
-                                                     minor_radius=surf.MinorRadius)
+        if kind in ("plane", "cylinder", "cone", "sphere", "torus"):
+            info["quadric"] = quadric_from_evaluator(kind, evaluate, **self._scalars(kind, surf))
         elif kind == "bspline":
             info["nurbs"] = self.surface_from_native(surf)
         return info
@@ -226,6 +230,13 @@ class FreeCADBackend:
         shape = Part.Shape()
         shape.read(os.fspath(path))
         return shape
+
+
+def _frame_matrix(frame) -> np.ndarray:
+    """4 x 4 matrix with columns X, Y, Z, origin: local -> world."""
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = frame.x_dir, frame.y_dir, frame.z_dir, frame.origin
+    return m
 
 
 def _cone_semi_angle(surf) -> float:

@@ -21,6 +21,7 @@ from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
 from OCP.IFSelect import IFSelect_RetDone
 from OCP.Interface import Interface_Static
+from OCP.Message import Message, Message_Gravity
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
 from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
@@ -58,10 +59,20 @@ def _ax3(frame: Any) -> gp_Ax3:
     return ax
 
 
+def _quiet_messenger() -> None:
+    """Keep OCC's transfer statistics off stdout (a library should not print); failures still show."""
+    printers = Message.DefaultMessenger_s().Printers()
+    for i in range(1, printers.Length() + 1):
+        printers.Value(i).SetTraceLevel(Message_Gravity.Message_Fail)
+
+
 class OcpBackend:
     """The :class:`~freecad_blendspline.backends.Backend` over OCP."""
 
     name = "ocp"
+
+    def __init__(self) -> None:
+        _quiet_messenger()
 
     # ------------------------------------------------------------------ curves
     def curve_to_native(self, curve: NurbsCurve) -> Geom_BSplineCurve:
@@ -224,7 +235,8 @@ class OcpBackend:
                                 adaptor.FirstVParameter(), adaptor.LastVParameter()))
         evaluate = lambda u, v: np.array(adaptor.Value(float(u), float(v)).Coord())  # noqa: E731
         if kind == GeomAbs_Plane:
-            info.update(surface="plane", quadric=quadric_from_evaluator("plane", evaluate))
+            axis = np.array(adaptor.Plane().Axis().Direction().Coord())
+            info.update(surface="plane", quadric=quadric_from_evaluator("plane", evaluate, axis=axis))
         elif kind == GeomAbs_Cylinder:
             info.update(surface="cylinder", quadric=quadric_from_evaluator(
                 "cylinder", evaluate, radius=adaptor.Cylinder().Radius()))

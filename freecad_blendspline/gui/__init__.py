@@ -1,0 +1,34 @@
+"""FreeCAD GUI of BlendSpline: commands, FeaturePython features, view providers, task panels.
+
+Importing this package is cheap and needs neither FreeCAD nor OCC: it only names the commands.
+`register_commands()` (called by the workbench's `Initialize()` in InitGui.py) imports the command
+modules, one module per tool, each registering its command with `FreeCADGui.addCommand` at import.
+Geometry never lives here: a feature's `execute` calls the kernel and a backend, nothing else.
+"""
+
+import os
+
+#: modules under freecad_blendspline.gui that register commands when imported
+COMMAND_MODULES = ("about",)
+
+#: command names shown in the workbench's toolbar and menu, in order
+TOOLBAR_COMMANDS: list[str] = []
+MENU_COMMANDS: list[str] = ["BlendSpline_About"]
+
+#: the Mod folder, i.e. the repository root holding InitGui.py, package.xml and resources/
+MOD_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+#: folder of the SVG icons
+ICON_DIR = os.path.join(MOD_DIR, "resources", "icons")
+
+
+def icon(name: str) -> str:
+    """Absolute path of the icon `name` (e.g. "BlendSplineAbout.svg")."""
+    return os.path.join(ICON_DIR, name)
+
+
+def register_commands() -> None:
+    """Import every command module, which registers its commands with FreeCADGui."""
+    import importlib
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}")

@@ -1,0 +1,140 @@
+"""The job runner of JOBS.md, run as a user runs it: ``python -m freecad_blendspline run JOB.json``."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPORT_KEYS = {"format", "job", "ok", "error", "faces", "certificate", "max_radius", "seconds"}
+
+
+def run_cli(tmp_path, job, *, name="job", raw=None, backend=None, stale_step=False):
+    job_path = tmp_path / f"{name}.json"
+    job_path.write_text(raw if raw is not None else json.dumps(job))
+    out, report = tmp_path / f"{name}.step", tmp_path / f"{name}.report.json"
+    if stale_step:
+        out.write_text("old result")
+    cmd = [sys.executable, "-m", "freecad_blendspline", "run", str(job_path), "--out", str(out),
+           "--report", str(report)]
+    if backend:
+        cmd += ["--backend", backend]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    data = json.loads(report.read_text())
+    assert REPORT_KEYS <= set(data), data
+    assert data["format"] == "blendspline-report/1"
+    return proc, data, out
+
+
+QUADRIC_JOBS = [
+    ({"type": "plane", "origin": [1, 2, 3], "normal": [0.2, -0.4, 1]}, [-5, 7], [-2, 3]),
+    ({"type": "cylinder", "origin": [0, 0, 0], "axis": [1, 1, 0], "radius": 2.5}, [0, 2 * math.pi], [-4, 6]),
+    ({"type": "cylinder", "origin": [3, 0, 1], "axis": [0, 0, -1], "radius": 0.7}, [0.3, 2.2], [0, 1]),
+    ({"type": "cone", "apex": [0, 0, 0], "axis": [0, 0, 1], "half_angle": 0.5}, [0, 2 * math.pi], [1, 5]),
+    ({"type": "sphere", "center": [1, -1, 2], "radius": 3}, [0, 2 * math.pi], [-math.pi / 2, math.pi / 2]),
+    ({"type": "sphere", "center": [0, 0, 0], "radius": 1}, [1.0, 2.5], [-0.5, 0.7]),
+    ({"type": "torus", "center": [0, 0, 0], "axis": [0, 1, 1], "major_radius": 5, "minor_radius": 1.5},
+     [0, 2 * math.pi], [0, 2 * math.pi]),
+    ({"type": "torus", "center": [2, 2, 2], "axis": [0, 0, 1], "major_radius": 4, "minor_radius": 1},
+     [0, math.pi / 2], [0, math.pi / 2]),
+]
+
+
+@pytest.mark.parametrize("surface, u_range, v_range", QUADRIC_JOBS)
+def test_nurbs_of_quadric_job(tmp_path, surface, u_range, v_range):
+    """Exit 0, a STEP whose face lies on OCC's analytic surface, and a report that says so."""
+    from freecad_blendspline.backends import get_backend
+    from kernel.quadrics import quadric_from_dict
+
+    job = {"format": "blendspline/1", "job": "nurbs_of_quadric", "surface": surface,
+           "u_range": u_range, "v_range": v_range}
+    proc, report, out = run_cli(tmp_path, job)
+    assert proc.returncode == 0, proc.stderr + json.dumps(report)
+    assert report["ok"] and report["error"] is None
+    (face,) = report["faces"]
+    assert face["exact"] and face["rational"] == (surface["type"] != "plane")
+    cert = report["certificate"]
+    assert cert["bound"] == 0.0 and cert["exact"] and cert["measured"] <= 1e-9 and cert["samples"] > 1000
+    # independent check of the written file: read it back with OCC, measure against OCC's surface
+    backend = get_backend("ocp")
+    faces = backend.faces(backend.read_step(str(out)))
+    assert len(faces) == 1 and backend.is_valid(faces[0])
+    nurbs = backend.face_info(faces[0])["nurbs"]
+    assert nurbs.is_rational == face["rational"] and list(nurbs.shape) == face["poles"]
+    (a, b), (c, d) = nurbs.domain
+    uu, vv = np.meshgrid(np.linspace(a, b, 17), np.linspace(c, d, 17), indexing="ij")
+    native = backend.quadric_to_native(quadric_from_dict(surface))
+    size = max(abs(x) for x in np.ravel(nurbs.poles)) + 1.0
+    assert backend.distance_to_surface(native, nurbs.evaluate(uu, vv).reshape(-1, 3)).max() <= 1e-11 * size
+
+
+def test_nurbs_of_quadric_job_through_freecad(tmp_path):
+    surface, u_range, v_range = QUADRIC_JOBS[6]
+    job = {"job": "nurbs_of_quadric", "surface": surface, "u_range": u_range, "v_range": v_range}
+    proc, report, out = run_cli(tmp_path, job, backend="freecad")
+    assert proc.returncode == 0, proc.stderr
+    assert report["ok"] and report["certificate"]["measured"] <= 1e-9 and out.is_file()
+
+
+@pytest.mark.parametrize("job, kind, words", [
+    ({"job": "nurbs_of_quadric", "surface": {"type": "cylinder", "origin": [0, 0, 0], "axis": [0, 0, 0],
+                                              "radius": 1}, "u_range": [0, 1], "v_range": [0, 1]}, "bad_input", "axis"),
+    ({"job": "nurbs_of_quadric", "surface": {"type": "sphere", "center": [0, 0, 0], "radius": -1},
+      "u_range": [0, 1], "v_range": [0, 1]}, "bad_input", "radius"),
+    ({"job": "nurbs_of_quadric", "surface": {"type": "plane", "origin": [0, 0, 0], "normal": [0, 0, 1]},
+      "u_range": [1, 0], "v_range": [0, 1]}, "bad_input", "u_range"),
+    ({"job": "nurbs_of_quadric", "surface": {"type": "plane", "origin": [0, 0, 0], "normal": [0, 0, 1]},
+      "v_range": [0, 1]}, "bad_input", "u_range"),
+    ({"job": "nurbs_of_quadric", "surface": {"type": "blob"}, "u_range": [0, 1], "v_range": [0, 1]},
+     "bad_input", "blob"),
+    ({"job": "nurbs_of_quadric"}, "bad_input", "surface"),
+    ({"job": "fillet_everything"}, "unsupported", "fillet_everything"),
+    ({"format": "blendspline/9", "job": "nurbs_of_quadric"}, "unsupported", "format"),
+    ({"format": "blendspline/1"}, "bad_input", "job"),
+    ([1, 2, 3], "bad_input", "object"),
+])
+def test_bad_jobs_exit_2_and_remove_the_old_step(tmp_path, job, kind, words):
+    proc, report, out = run_cli(tmp_path, job, stale_step=True)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert report["ok"] is False
+    assert report["error"]["kind"] == kind
+    assert words in report["error"]["message"]
+    assert not out.exists()
+    assert kind in proc.stderr
+
+
+@pytest.mark.parametrize("raw", ['{"job": "nurbs_of_quadric", "surface": {', "", "\x00\x01", '{"job": NaN}'])
+def test_truncated_or_broken_json_is_bad_input(tmp_path, raw):
+    proc, report, out = run_cli(tmp_path, None, raw=raw, stale_step=True)
+    assert proc.returncode == 2
+    assert report["error"]["kind"] == "bad_input"
+    assert not out.exists()
+
+
+def test_nan_in_job_is_bad_input(tmp_path):
+    raw = ('{"job": "nurbs_of_quadric", "surface": {"type": "sphere", "center": [0, NaN, 0], "radius": 1},'
+           ' "u_range": [0, 1], "v_range": [0, 1]}')
+    proc, report, _ = run_cli(tmp_path, None, raw=raw)
+    assert proc.returncode == 2 and report["error"]["kind"] == "bad_input"
+
+
+def test_job_file_is_not_modified(tmp_path):
+    job = {"job": "nurbs_of_quadric", "surface": {"type": "sphere", "center": [0, 0, 0], "radius": 2},
+           "u_range": [0, 1], "v_range": [0, 1]}
+    text = json.dumps(job, indent=1)
+    proc, _, _ = run_cli(tmp_path, None, raw=text)
+    assert proc.returncode == 0
+    assert (tmp_path / "job.json").read_text() == text
+
+
+def test_help_reads_well():
+    proc = subprocess.run([sys.executable, "-m", "freecad_blendspline", "--help"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0
+    assert "run" in proc.stdout and "demo" in proc.stdout
