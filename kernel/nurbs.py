@@ -87,6 +87,16 @@ def _check_knots(knots: Any, mults: Any, degree: int, periodic: bool, name: str)
     return knots_a, mults_a
 
 
+def _check_enough_poles(n: int, degree: int, periodic: bool, name: str) -> None:
+    """A spline needs poles; a periodic one at least degree + 1 per period, else its basis
+    functions wrap onto themselves (OCC then evaluates something else than the definition)."""
+    if n < 1:
+        raise ValueError(f"the {name}knots and mults give {n} poles, too few for a spline")
+    if periodic and n < degree + 1:
+        raise ValueError(f"a periodic spline of degree {degree} needs at least {degree + 1} poles per "
+                         f"period; the {name}knots and mults give {n}")
+
+
 def _pole_count(mults: np.ndarray, degree: int, periodic: bool) -> int:
     return int(mults[:-1].sum()) if periodic else int(mults.sum()) - degree - 1
 
@@ -110,7 +120,9 @@ def flat_knots(knots: np.ndarray, mults: np.ndarray, degree: int, periodic: bool
     length = n + 2 * degree + 1
     idx = np.arange(length) - lead
     shift, pos = np.divmod(idx, n)
-    return one[pos] + shift * period
+    flat = one[pos] + shift * period
+    flat[(shift == 1) & (pos < mults[0])] = knots[-1]  # knots[0] + T is knots[-1] only up to rounding
+    return flat
 
 
 def basis_derivatives(flat: np.ndarray, degree: int, span: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
@@ -172,7 +184,8 @@ def basis_derivatives(flat: np.ndarray, degree: int, span: np.ndarray, u: np.nda
 class _Direction:
     """Knot data of one parametric direction, precomputed for evaluation."""
 
-    __slots__ = ("degree", "knots", "mults", "periodic", "n_poles", "flat", "first", "last", "pole_index")
+    __slots__ = ("degree", "knots", "mults", "periodic", "n_poles", "flat", "first", "last", "pole_index",
+                 "start", "end")
 
     def __init__(self, degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool):
         self.degree = degree
@@ -182,24 +195,22 @@ class _Direction:
         self.n_poles = _pole_count(mults, degree, periodic)
         self.flat = flat_knots(knots, mults, degree, periodic)
         if periodic:
-            self.first = degree
             self.pole_index = np.arange(self.n_poles + degree) % self.n_poles
+            n_basis = self.n_poles + degree
         else:
-            self.first = int(mults[0]) - 1
             self.pole_index = np.arange(self.n_poles)
-        self.last = self._last_span()
-
-    def _last_span(self) -> int:
-        # flat index where the span [knots[-2], knots[-1]] starts (the last copy of knots[-2])
-        if self.periodic:
-            return self.degree + int(self.mults[1:-1].sum())
-        return int(self.mults[:-1].sum()) - 1
+            n_basis = self.n_poles
+        # the domain is [flat[p], flat[n]] (OCC's FirstParameter/LastParameter): the knot range for
+        # clamped and periodic splines, narrower for unclamped ones (end multiplicity < p + 1)
+        self.start, self.end = float(self.flat[degree]), float(self.flat[n_basis])
+        self.first = int(np.searchsorted(self.flat, self.start, side="right")) - 1
+        self.last = int(np.searchsorted(self.flat, self.end, side="left")) - 1
 
     def spans(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wrap periodic parameters and locate their spans (last span closed at the end)."""
         u = np.asarray(u, dtype=float)
         if self.periodic:
-            a, b = self.knots[0], self.knots[-1]
+            a, b = self.start, self.end
             # wrap only what is outside [a, b]: a + mod(u - a, T) may round a knot down, and OCC
             # evaluates u == b on the last span (the left limit), as a non-periodic spline would
             outside = (u < a) | (u > b)
@@ -314,8 +325,7 @@ class NurbsCurve:
         if poles_a.ndim != 2 or poles_a.shape[1] < 1:
             raise ValueError(f"poles must have shape (n_poles, dim), got {poles_a.shape}")
         n = _pole_count(self.mults, self.degree, self.periodic)
-        if n < 1 or (self.periodic and n < 2):
-            raise ValueError(f"the knots and mults give {n} poles, too few for a curve")
+        _check_enough_poles(n, self.degree, self.periodic, "")
         if poles_a.shape[0] != n:
             rule = "sum(mults[:-1])" if self.periodic else "sum(mults) - degree - 1"
             raise ValueError(f"wrong pole count: {rule} = {n} poles expected, got {poles_a.shape[0]}")
@@ -339,7 +349,8 @@ class NurbsCurve:
 
     @property
     def domain(self) -> tuple[float, float]:
-        return float(self.knots[0]), float(self.knots[-1])
+        """``[flat[p], flat[n]]``: the knot range, narrower for an unclamped spline (as OCC)."""
+        return self._dir.start, self._dir.end
 
     def flat_knots(self) -> np.ndarray:
         return self._dir.flat.copy()
@@ -439,9 +450,8 @@ class NurbsSurface:
         self.knots_v, self.mults_v = _check_knots(knots_v, mults_v, dv, self.periodic[1], "v ")
         nu = _pole_count(self.mults_u, du, self.periodic[0])
         nv = _pole_count(self.mults_v, dv, self.periodic[1])
-        for n, name, per in ((nu, "u", self.periodic[0]), (nv, "v", self.periodic[1])):
-            if n < 1 or (per and n < 2):
-                raise ValueError(f"the {name} knots and mults give {n} poles, too few for a surface")
+        for n, d, name, per in ((nu, du, "u ", self.periodic[0]), (nv, dv, "v ", self.periodic[1])):
+            _check_enough_poles(n, d, per, name)
         poles_a = _as_float_array(poles, "poles")
         if poles_a.ndim != 3:
             raise ValueError(f"poles must have shape (n_u, n_v, dim), got {poles_a.shape}")
@@ -470,8 +480,7 @@ class NurbsSurface:
 
     @property
     def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        return ((float(self.knots_u[0]), float(self.knots_u[-1])),
-                (float(self.knots_v[0]), float(self.knots_v[-1])))
+        return (self._du.start, self._du.end), (self._dv.start, self._dv.end)
 
     def homogeneous_poles(self) -> np.ndarray:
         w = self.weights if self.weights is not None else np.ones(self.shape)

@@ -186,3 +186,36 @@ def test_surface_bad_input():
         NurbsSurface(**{**good, "weights": [[1, 1], [1, 0]]})
     with pytest.raises(ValueError, match="degree must be a pair"):
         NurbsSurface(**{**good, "degree": 3})
+
+
+@pytest.mark.parametrize("seed", range(15))
+def test_unclamped_curve_matches_occ(backend, seed):
+    """End multiplicities below degree + 1 (what OCC's SetNotPeriodic gives): OCC's domain
+    [flat[p], flat[n]] and OCC's values there."""
+    rng = np.random.default_rng(3000 + seed)
+    p = int(rng.integers(2, 7))
+    knots = np.cumsum(rng.uniform(0.3, 2.0, int(rng.integers(2 * p + 2, 2 * p + 5))))
+    mults = rng.integers(1, p + 1, knots.size)
+    mults[0], mults[-1] = rng.integers(1, p + 2, 2)
+    n = int(mults.sum()) - p - 1
+    curve = NurbsCurve(p, knots, mults, rng.normal(size=(n, 3)), rng.uniform(0.5, 2, n) if seed % 2 else None)
+    native = backend.curve_to_native(curve)
+    occ_domain = (native.FirstParameter(), native.LastParameter()) if backend.name == "ocp" else \
+        (native.FirstParameter, native.LastParameter)
+    assert curve.domain == pytest.approx(occ_domain, abs=0)
+    a, b = curve.domain
+    # OCC 7.6 (FreeCAD 0.20) evaluates derivatives at the very end of an unclamped domain on the
+    # span beyond it; OCC 7.9 and the kernel use the last span of the domain
+    ends = [a, b] if backend.name == "ocp" else [a]
+    u = np.concatenate([rng.uniform(a, b, 15), ends])
+    ours = curve.derivatives(u, 2)
+    scale = derivative_scale(curve.poles, curve.weights, [curve.flat_knots()], [p], (2,))
+    for k, uu in enumerate(u):
+        ref = backend.curve_derivatives(native, uu)
+        for d in range(3):
+            assert np.linalg.norm(ours[d, k] - ref[d]) <= 1e-12 * scale
+
+
+def test_periodic_spline_needs_degree_plus_one_poles():
+    with pytest.raises(ValueError, match="at least 5 poles"):
+        NurbsCurve(4, [0, 1, 2], [1, 1, 1], np.zeros((2, 3)), periodic=True)
