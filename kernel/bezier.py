@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface
+from .nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface, _as_float_array
 
 __all__ = [
     "to_homogeneous",
@@ -77,13 +77,7 @@ def _control_points(ctrl: Any, name: str = "ctrl", min_ndim: int = 1) -> np.ndar
 
 
 def _parameters(t: Any, name: str = "t") -> np.ndarray:
-    try:
-        arr = np.asarray(t, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numbers: {exc}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    return arr
+    return _as_float_array(t, name)
 
 
 def _check_order(order: Any) -> int:

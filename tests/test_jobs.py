@@ -138,3 +138,40 @@ def test_help_reads_well():
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0
     assert "run" in proc.stdout and "demo" in proc.stdout
+
+
+def test_internal_error_exits_1_with_a_report(tmp_path, monkeypatch):
+    """A bug in a handler: exit 1, kind internal, the report still written, no STEP left behind."""
+    from freecad_blendspline import jobs
+
+    def broken(job, ctx):
+        raise RuntimeError("deliberate bug")
+
+    monkeypatch.setitem(jobs.JOBS, "broken_for_test", broken)
+    job_path = tmp_path / "j.json"
+    job_path.write_text(json.dumps({"job": "broken_for_test"}))
+    out, report_path = tmp_path / "j.step", tmp_path / "j.report.json"
+    out.write_text("old")
+    code = jobs.run_job_file(str(job_path), str(out), str(report_path))
+    report = json.loads(report_path.read_text())
+    assert code == 1 and report["ok"] is False
+    assert report["error"]["kind"] == "internal" and "deliberate bug" in report["error"]["message"]
+    assert not out.exists()
+
+
+def test_tolerance_unreachable_is_exit_2_with_the_limit(tmp_path, monkeypatch):
+    """A certificate that misses its tolerance is an error, never a silent success."""
+    from freecad_blendspline import jobs
+    from kernel.certify import Certificate
+
+    def sloppy(job, ctx):
+        Certificate(tolerance=1e-9, bound=2e-6, measured=1e-7, samples=10, method="test").require()
+
+    monkeypatch.setitem(jobs.JOBS, "sloppy_for_test", sloppy)
+    job_path = tmp_path / "j.json"
+    job_path.write_text(json.dumps({"job": "sloppy_for_test"}))
+    code = jobs.run_job_file(str(job_path), str(tmp_path / "j.step"), str(tmp_path / "r.json"))
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert code == 2 and report["error"]["kind"] == "tolerance_unreachable"
+    assert report["error"]["limit"] == pytest.approx(2e-6)
+    assert "1e-09 not met" in report["error"]["message"]

@@ -18,6 +18,7 @@ from kernel.errors import BadInputError
 from kernel.nurbs import NurbsCurve, NurbsSurface
 
 from . import FaceInfo
+from ._boundary import prepare_loops
 from ._quadric_map import frame_of_quadric, quadric_from_evaluator
 
 __all__ = ["FreeCADBackend", "import_freecad", "FREECAD_LIB_CANDIDATES"]
@@ -58,6 +59,7 @@ _FreeCAD = import_freecad()
 import Part  # noqa: E402  (needs FreeCAD on sys.path first)
 
 _Vector = _FreeCAD.Vector
+_Vector2d = _FreeCAD.Base.Vector2d
 
 _SURFACE_KINDS = {"Plane": "plane", "Cylinder": "cylinder", "Cone": "cone", "Sphere": "sphere",
                   "Toroid": "torus", "BSplineSurface": "bspline"}
@@ -180,12 +182,45 @@ class FreeCADBackend:
         return out.reshape(np.shape(points)[:-1])
 
     # ------------------------------------------------------------------ topology
-    def face_from_surface(self, surface: Any, tolerance: float = 1e-7):
+    def pcurve_to_native(self, curve: NurbsCurve):
+        """A 2-D kernel NURBS (a curve in a surface's (u, v)) as ``Part.Geom2d.BSplineCurve2d``."""
+        if curve.dim != 2:
+            raise BadInputError(f"a pcurve is 2-D (u, v); this curve has dimension {curve.dim}")
+        native = Part.Geom2d.BSplineCurve2d()
+        weights = None if curve.weights is None else [float(w) for w in curve.weights]
+        native.buildFromPolesMultsKnots([_Vector2d(float(p[0]), float(p[1])) for p in curve.poles],
+                                        [int(m) for m in curve.mults], [float(k) for k in curve.knots],
+                                        curve.periodic, curve.degree, weights)
+        return native
+
+    def face_from_surface(self, surface: Any, tolerance: float = 1e-7, boundary: Any = None):
+        """A face on ``surface``: natural bounds, or bounded by loops of exact pcurves
+        (see :mod:`._boundary`); FreeCAD's ``toShape(surface)`` builds each edge's 3D curve."""
         native = self.surface_to_native(surface) if isinstance(surface, NurbsSurface) else surface
         try:
-            return Part.Face(native)
+            if boundary is None:
+                return Part.Face(native)
+            wires = []
+            for k, loop in enumerate(prepare_loops(boundary)):
+                wire = Part.Wire([self.pcurve_to_native(c).toShape(native) for c in loop.curves])
+                if not wire.isClosed():
+                    raise BadInputError(f"boundary loop {k}: its edges do not connect on the surface")
+                wires.append(wire.reversed() if loop.reverse else wire)
+            # Part.Face(surface, [wires]) would keep the natural bounds and take every wire as a
+            # hole: build the outer face from one wire, then cut the holes
+            face = Part.Face(native, wires[0])
+            if len(wires) > 1:
+                face.cutHoles(wires[1:])
         except Part.OCCError as exc:
             raise BadInputError(f"FreeCAD could not make a face from the surface: {exc}") from None
+        if not face.isValid():
+            raise BadInputError("the boundary does not make a valid face (BRepCheck_Analyzer)")
+        return face
+
+    def area(self, shape) -> float:
+        """FreeCAD's ``Shape.Area``: OCC's default Gauss rule (no precision argument), which is
+        off by up to ~3e-3 on trimmed curved faces; measure through OCP where accuracy matters."""
+        return float(shape.Area)
 
     def edge_from_curve(self, curve: Any):
         native = self.curve_to_native(curve) if isinstance(curve, NurbsCurve) else curve
@@ -225,6 +260,9 @@ class FreeCADBackend:
         if not os.path.isfile(path):
             raise BadInputError(f"no such STEP file: {path}")
         return Part.read(os.fspath(path))
+
+    def write_brep(self, shape, path: str) -> None:
+        shape.exportBrep(os.fspath(path))
 
     def read_brep(self, path: str):
         shape = Part.Shape()

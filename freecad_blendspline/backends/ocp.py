@@ -9,21 +9,25 @@ import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
+from OCP.GProp import GProp_GProps
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepTools import BRepTools
+from OCP.Geom2d import Geom2d_BSplineCurve
 from OCP.Geom import (Geom_BSplineCurve, Geom_BSplineSurface, Geom_ConicalSurface,
                       Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface,
                       Geom_ToroidalSurface)
 from OCP.GeomAbs import (GeomAbs_BSplineSurface, GeomAbs_Cone, GeomAbs_Cylinder, GeomAbs_Plane,
                          GeomAbs_Sphere, GeomAbs_Torus)
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
+from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.IFSelect import IFSelect_RetDone
 from OCP.Interface import Interface_Static
 from OCP.Message import Message, Message_Gravity
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
-from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array2OfPnt
+from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
 from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
@@ -33,6 +37,7 @@ from kernel.errors import BadInputError
 from kernel.nurbs import NurbsCurve, NurbsSurface
 
 from . import FaceInfo
+from ._boundary import prepare_loops
 from ._quadric_map import frame_of_quadric, quadric_from_evaluator
 
 __all__ = ["OcpBackend"]
@@ -195,13 +200,56 @@ class OcpBackend:
         return out.reshape(np.shape(points)[:-1])
 
     # ------------------------------------------------------------------ topology
-    def face_from_surface(self, surface: Any, tolerance: float = 1e-7) -> Any:
-        """A face with the natural bounds of ``surface`` (kernel NURBS, quadric patch or native)."""
+    def pcurve_to_native(self, curve: NurbsCurve) -> Geom2d_BSplineCurve:
+        """A 2-D kernel NURBS (a curve in a surface's (u, v)) as ``Geom2d_BSplineCurve``."""
+        if curve.dim != 2:
+            raise BadInputError(f"a pcurve is 2-D (u, v); this curve has dimension {curve.dim}")
+        poles = TColgp_Array1OfPnt2d(1, curve.n_poles)
+        for i, p in enumerate(curve.poles):
+            poles.SetValue(i + 1, gp_Pnt2d(float(p[0]), float(p[1])))
+        knots, mults = _real_array(curve.knots), _int_array(curve.mults)
+        if curve.weights is None:
+            return Geom2d_BSplineCurve(poles, knots, mults, curve.degree, curve.periodic)
+        return Geom2d_BSplineCurve(poles, _real_array(curve.weights), knots, mults, curve.degree,
+                                   curve.periodic)
+
+    def face_from_surface(self, surface: Any, tolerance: float = 1e-7, boundary: Any = None) -> Any:
+        """A face on ``surface`` (kernel NURBS or native): natural bounds, or bounded by
+        ``boundary``, loops of exact pcurves (see :mod:`._boundary`); OCC builds the edges' 3D
+        curves from the pcurves.  Raises BadInputError when the result is not a valid face."""
         native = self.surface_to_native(surface) if isinstance(surface, NurbsSurface) else surface
-        maker = BRepBuilderAPI_MakeFace(native, tolerance)
+        if boundary is None:
+            maker = BRepBuilderAPI_MakeFace(native, tolerance)
+            if not maker.IsDone():
+                raise BadInputError(f"OCC could not make a face from the surface (error {maker.Error()})")
+            return maker.Face()
+        wires = []
+        for k, loop in enumerate(prepare_loops(boundary)):
+            wire_maker = BRepBuilderAPI_MakeWire()
+            for curve in loop.curves:
+                edge = BRepBuilderAPI_MakeEdge(self.pcurve_to_native(curve), native).Edge()
+                BRepLib.BuildCurves3d_s(edge)
+                wire_maker.Add(edge)
+                if not wire_maker.IsDone():
+                    raise BadInputError(f"boundary loop {k}: its edges do not connect on the surface")
+            wire = wire_maker.Wire()
+            wires.append(TopoDS.Wire_s(wire.Reversed()) if loop.reverse else wire)
+        maker = BRepBuilderAPI_MakeFace(native, wires[0], True)
+        for wire in wires[1:]:
+            maker.Add(wire)
         if not maker.IsDone():
-            raise BadInputError(f"OCC could not make a face from the surface (error {maker.Error()})")
-        return maker.Face()
+            raise BadInputError(f"OCC could not make a face from the boundary (error {maker.Error()})")
+        face = maker.Face()
+        if not BRepCheck_Analyzer(face).IsValid():
+            raise BadInputError("the boundary does not make a valid face (BRepCheck_Analyzer)")
+        return face
+
+    def area(self, shape: Any, eps: float = 1e-12) -> float:
+        """Surface area by OCC's adaptive integration (``BRepGProp::SurfaceProperties`` with a
+        relative precision); the default Gauss rule is off by ~3e-3 on trimmed curved faces."""
+        props = GProp_GProps()
+        BRepGProp.SurfaceProperties_s(shape, props, eps)
+        return float(props.Mass())
 
     def edge_from_curve(self, curve: Any) -> Any:
         native = self.curve_to_native(curve) if isinstance(curve, NurbsCurve) else curve
@@ -279,6 +327,10 @@ class OcpBackend:
             raise BadInputError(f"OCC's STEP reader could not read {path}")
         reader.TransferRoots()
         return reader.OneShape()
+
+    def write_brep(self, shape: Any, path: str) -> None:
+        if not BRepTools.Write_s(shape, os.fspath(path)):
+            raise OSError(f"OCC could not write {path}")
 
     def read_brep(self, path: str) -> TopoDS_Shape:
         shape = TopoDS_Shape()

@@ -1,0 +1,38 @@
+"""The README's examples are run as written."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _readme() -> str:
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as fh:
+        return fh.read()
+
+
+def test_readme_has_exactly_the_two_set_up_commands():
+    setup = _readme().split("## Set-up", 1)[1].split("##", 1)[0]
+    block = re.search(r"```\n(.*?)```", setup, re.S).group(1).split()
+    assert block == ["make", "demo", "make", "test"]
+
+
+def test_readme_job_examples_run(tmp_path):
+    blocks = re.findall(r"```json\n(.*?)```", _readme(), re.S)
+    assert blocks, "the README shows at least one job file"
+    for k, text in enumerate(blocks):
+        job = json.loads(text)
+        path = tmp_path / f"readme_{k}.json"
+        path.write_text(text)
+        proc = subprocess.run([sys.executable, "-m", "freecad_blendspline", "run", str(path),
+                               "--out", str(tmp_path / f"r{k}.step"), "--report", str(tmp_path / f"r{k}.json")],
+                              cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, (job, proc.stderr)
+        report = json.loads((tmp_path / f"r{k}.json").read_text())
+        assert report["ok"] and report["job"] == job["job"]
+        assert (tmp_path / f"r{k}.step").stat().st_size > 0
