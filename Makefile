@@ -63,7 +63,7 @@ define apt_ensure
 	fi
 endef
 
-.PHONY: help venv demo test clean distclean
+.PHONY: help venv demo test bench clean distclean
 
 help:
 	@sed -n '3,8s/^# \{0,1\}//p' Makefile
@@ -107,6 +107,10 @@ test:
 	fi; \
 	export FREECAD_LIB; echo "make: FREECAD_LIB=$$FREECAD_LIB"; \
 	MPLBACKEND=Agg QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox $(PY) -m pytest $(PYTEST_ARGS)
+
+# benchmarks (not tests): each script prints its table of ratios against the reference on the same input
+bench: $(STAMP_TEST)
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) "$$b"; done
 
 clean:
 	rm -rf $(OUT) build dist *.egg-info .pytest_cache .hypothesis $(STAMP_DEMO) $(STAMP_TEST)
