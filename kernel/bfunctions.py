@@ -189,7 +189,20 @@ def _pow_derivs(x: np.ndarray, n: int, order: int, sign: float) -> list[np.ndarr
     return out
 
 
-class BetaFunction(BFunction):
+class _OrderedBFunction(BFunction):
+    """A polynomial or rational B-function of an integer order S, flat to order S at both ends."""
+
+    __slots__ = ("order",)
+
+    def __init__(self, order: int):
+        self.order = _check_order(order, "order")
+
+    @property
+    def flat_order(self) -> int:  # type: ignore[override]
+        return self.order
+
+
+class BetaFunction(_OrderedBFunction):
     """Polynomial (Beta) B-function of order S (Lakså §6.3, JOBS.md kind ``beta``).
 
     .. math:: B_S(t) = \\sum_{j=S+1}^{2S+1} \\binom{2S+1}{j} t^j (1-t)^{2S+1-j},
@@ -202,18 +215,12 @@ class BetaFunction(BFunction):
     relative accuracy near 0 and absolute accuracy near 1.
     """
 
-    __slots__ = ("order",)
+    __slots__ = ()
     max_order = None
     is_polynomial = True
     is_rational = True
     symmetric = True
 
-    def __init__(self, order: int):
-        self.order = _check_order(order, "order")
-
-    @property
-    def flat_order(self) -> int:  # type: ignore[override]
-        return self.order
 
     @property
     def degree(self) -> int:
@@ -262,7 +269,7 @@ class BetaFunction(BFunction):
 # --------------------------------------------------------------------------------------------------
 
 
-class RationalBFunction(BFunction):
+class RationalBFunction(_OrderedBFunction):
     """Rational B-function of order s (Lakså §6.4 with a = b = s, JOBS.md kind ``rational``).
 
     .. math:: B_s(t) = \\frac{t^{s+1}}{t^{s+1} + (1-t)^{s+1}},\\qquad
@@ -273,18 +280,12 @@ class RationalBFunction(BFunction):
     (D >= 2^-s, so the recursion is well conditioned for moderate k).
     """
 
-    __slots__ = ("order",)
+    __slots__ = ()
     max_order = None
     is_polynomial = False
     is_rational = True
     symmetric = True
 
-    def __init__(self, order: int):
-        self.order = _check_order(order, "order")
-
-    @property
-    def flat_order(self) -> int:  # type: ignore[override]
-        return self.order
 
     def numerator_denominator_bernstein(self, degree: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Bernstein coefficients (numerator, denominator) of N = t^(s+1), D = t^(s+1) + (1-t)^(s+1).

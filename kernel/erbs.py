@@ -63,7 +63,7 @@ import numpy as np
 
 from .bezier import (bezier_derivatives, patch_derivatives, rational_bezier_derivatives,
                      rational_patch_derivatives, restrict, restrict_patch, to_homogeneous)
-from .nurbs import NurbsCurve, NurbsSurface
+from .nurbs import NurbsCurve, NurbsSurface, _as_float_array
 
 __all__ = [
     "LocalCurve", "BezierLocalCurve", "NurbsLocalCurve", "ArcLocalCurve", "CallableLocalCurve",
@@ -110,14 +110,7 @@ def _check_order(order: Any, limit: int | None = None, name: str = "order") -> i
     return order
 
 
-def _floats(values: Any, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numbers: {exc}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (no NaN or infinity)")
-    return arr
+_floats = _as_float_array  # finite float arrays, ValueError naming the field
 
 
 def _check_matrix(matrix: Any, dim: int) -> np.ndarray:
@@ -171,6 +164,17 @@ def taylor_to_bezier_matrix(degree: int, s0: float) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- local curves
+
+
+class _BezierControl:
+    """Control points of a Bezier local piece with its affine map baked in: (points, False), or
+    (homogeneous points, True) when it is rational."""
+
+    def _bezier_ctrl(self):
+        p = self.baked_poles()
+        if self.weights is None:
+            return p, False
+        return to_homogeneous(p, self.weights), True
 
 
 class LocalCurve:
@@ -250,7 +254,7 @@ class LocalCurve:
         return None
 
 
-class BezierLocalCurve(LocalCurve):
+class BezierLocalCurve(_BezierControl, LocalCurve):
     """A (rational) Bezier curve over [0, 1] of any degree: ``poles`` (d+1, dim), or (d+1,) for a scalar
     law (dim 1); ``weights`` (d+1,) positive or None."""
 
@@ -293,11 +297,6 @@ class BezierLocalCurve(LocalCurve):
         return {"kind": "bezier", "poles": p[:, 0].tolist() if self.dim == 1 else p.tolist(),
                 "weights": None if self.weights is None else self.weights.tolist()}
 
-    def _bezier_ctrl(self):
-        p = self.baked_poles()
-        if self.weights is None:
-            return p, False
-        return to_homogeneous(p, self.weights), True
 
 
 class NurbsLocalCurve(LocalCurve):
@@ -503,7 +502,7 @@ class LocalPatch:
         return None
 
 
-class BezierLocalPatch(LocalPatch):
+class BezierLocalPatch(_BezierControl, LocalPatch):
     """A (rational) tensor Bezier patch over [0, 1]^2: ``poles`` (du+1, dv+1, dim), ``weights``
     (du+1, dv+1) or None."""
 
@@ -545,11 +544,6 @@ class BezierLocalPatch(LocalPatch):
         return {"kind": "bezier", "poles": self.baked_poles().tolist(),
                 "weights": None if self.weights is None else self.weights.tolist()}
 
-    def _bezier_ctrl(self):
-        p = self.baked_poles()
-        if self.weights is None:
-            return p, False
-        return to_homogeneous(p, self.weights), True
 
 
 class NurbsLocalPatch(LocalPatch):
