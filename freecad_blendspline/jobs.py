@@ -178,6 +178,34 @@ def job_nurbs_of_quadric(job: dict, ctx: JobContext) -> JobResult:
                      certificate=cert)
 
 
+@register_job("erbs_to_nurbs")
+def job_erbs_to_nurbs(job: dict, ctx: JobContext) -> JobResult:
+    """An ERBS curve or surface as one NURBS edge or face with the ERBS's own parametrisation and a
+    certificate: |ERBS(u, v) - NURBS(u, v)| <= bound <= tolerance over the whole domain."""
+    from kernel.erbs import erbs_from_json
+    from kernel.erbs_to_nurbs import DEFAULT_MAX_DEGREE, erbs_to_nurbs
+    from kernel.nurbs import MAX_DEGREE
+
+    if "erbs" not in job:
+        raise BadInputError("the job needs the field 'erbs' (an ERBS curve or surface)")
+    erbs = erbs_from_json(job["erbs"])
+    tolerance = number_field(job, "tolerance", 1e-8, positive=True)
+    max_degree = job.get("max_degree", DEFAULT_MAX_DEGREE)
+    if isinstance(max_degree, bool) or not isinstance(max_degree, int) or not 1 <= max_degree <= MAX_DEGREE:
+        raise BadInputError(f"'max_degree' must be a whole number from 1 to {MAX_DEGREE} (OCC's limit), "
+                            f"got {max_degree!r}")
+    nurbs, cert = erbs_to_nurbs(erbs, tolerance=tolerance, max_degree=max_degree)
+    if isinstance(nurbs, NurbsSurface):
+        shape = ctx.backend.face_from_surface(nurbs)
+        record = face_record(nurbs, kind="bspline", exact=cert.exact)
+    else:
+        shape = ctx.backend.edge_from_curve(nurbs)
+        record = {"curve": "bspline", "exact": cert.exact, "rational": nurbs.is_rational,
+                  "degree": nurbs.degree, "poles": nurbs.n_poles, "knots": int(nurbs.knots.size),
+                  "periodic": nurbs.periodic}
+    return JobResult(shape=shape, faces=[record], certificate=cert)
+
+
 # --------------------------------------------------------------------------- runner
 
 

@@ -921,6 +921,7 @@ class ERBFunction(BFunction):
                     np.divide(1.0, iD2, out=iD2)
                     f = W * iD2
                     f *= ph
+                    f *= gam  # g' = gamma W / D^2 for alpha = beta = 1 (gamma is 1 only for the default)
                     out[2, a : a + CH] = f
                     if order >= 3:
                         W2 = W * W

@@ -297,6 +297,11 @@ def test_nondefault_against_mpmath(P):
             ref = dB_mp(t, k, P)
             scale = max(1.0, float(abs(d1)))
             assert abs(got[k][i] - float(ref)) <= 1e-10 * abs(ref) + 1e-12 * scale * 10 ** k
+    # each order asked for on its own (B(t, k), derivatives(t, k)) takes its own fast path: it must
+    # give the values just checked against mpmath (B'' missed gamma there once)
+    for k in (1, 2, 3):
+        for direct in (E(ts, k), E.derivatives(ts, k)[k]):
+            assert np.max(np.abs(direct - got[k]) / (np.abs(got[k]) + 1e-300)) < 1e-12, k
     assert abs(E.scale - float(S_mp(P))) <= 4e-16 * float(S_mp(P))
     assert E(0.0) == 0.0 and E(1.0) == 1.0
     assert np.all(np.diff(E(np.linspace(0, 1, 20001))) >= 0)

@@ -175,3 +175,57 @@ def test_tolerance_unreachable_is_exit_2_with_the_limit(tmp_path, monkeypatch):
     assert code == 2 and report["error"]["kind"] == "tolerance_unreachable"
     assert report["error"]["limit"] == pytest.approx(2e-6)
     assert "1e-09 not met" in report["error"]["message"]
+
+
+def _erbs_job(bfunction, tolerance=1e-8, **extra):
+    patch = lambda dz: {"kind": "bezier", "poles": [[[0, 0, dz], [0, 1, 0]], [[1, 0, 0], [1, 1, 1]]]}  # noqa: E731
+    shift = lambda p, dx: {"kind": "bezier", "poles": [[[x + dx, y, z] for x, y, z in row] for row in p["poles"]]}  # noqa: E731
+    return {"format": "blendspline/1", "job": "erbs_to_nurbs", "tolerance": tolerance, **extra,
+            "erbs": {"kind": "surface", "bfunction": bfunction,
+                     "knots_u": [0, 0, 1, 2, 2], "closed_u": False, "knots_v": [0, 0, 1, 1], "closed_v": False,
+                     "local_patches": [[shift(patch(0.0), k), shift(patch(0.3 * k), k)] for k in range(3)]}}
+
+
+@pytest.mark.parametrize("bfunction, exact", [({"kind": "beta", "order": 2}, True),
+                                              ({"kind": "rational", "order": 1}, True),
+                                              ({"kind": "erb"}, False)])
+def test_erbs_to_nurbs_job(tmp_path, bfunction, exact):
+    """The STEP face equals the ERBS within the certificate's bound, measured here independently:
+    the face read back and evaluated by OCC, the ERBS by its own evaluator (the ERB by quadrature)."""
+    from freecad_blendspline.backends import get_backend
+    from kernel.bfunctions import ERBFunction
+    from kernel.erbs import ErbsSurface
+
+    job = _erbs_job(bfunction)
+    proc, report, out = run_cli(tmp_path, job)
+    assert proc.returncode == 0, proc.stderr + json.dumps(report)
+    cert = report["certificate"]
+    assert report["faces"][0]["exact"] is exact and cert["exact"] is exact
+    assert cert["measured"] <= cert["bound"] + 1e-14 if not exact else cert["bound"] == 0.0
+    assert cert["bound"] <= 1e-8
+    erbs = ErbsSurface.from_json(job["erbs"])
+    if not exact:  # the reference ERB: scipy quadrature per point, not the table the converter used
+        erbs = ErbsSurface(erbs.knots_u, erbs.knots_v, erbs.local_patches, ERBFunction(method="quadrature"),
+                           erbs.closed_u, erbs.closed_v)
+    backend = get_backend("ocp")
+    (face,) = backend.faces(backend.read_step(str(out)))
+    assert backend.is_valid(face)
+    native = backend.face_surface(face)
+    rng = np.random.default_rng(0)
+    (a, b), (c, d) = erbs.domain
+    u, v = rng.uniform(a, b, 60), rng.uniform(c, d, 60)
+    dev = np.linalg.norm(backend.evaluate_surface(native, u, v) - erbs.evaluate(u, v), axis=-1).max()
+    assert dev <= max(cert["bound"], 1e-12) + 1e-11  # + STEP's 12 significant digits
+
+
+@pytest.mark.parametrize("change, kind, words", [
+    ({"tolerance": 0}, "bad_input", "tolerance"),
+    ({"max_degree": 30}, "bad_input", "max_degree"),
+    ({"tolerance": 1e-15, "max_degree": 4}, "tolerance_unreachable", "1e-15"),
+])
+def test_erbs_to_nurbs_job_bad_input(tmp_path, change, kind, words):
+    job = {**_erbs_job({"kind": "erb"}), **change}
+    proc, report, out = run_cli(tmp_path, job, stale_step=True)
+    assert proc.returncode == 2, proc.stderr
+    assert report["error"]["kind"] == kind and words in report["error"]["message"]
+    assert not out.exists()
