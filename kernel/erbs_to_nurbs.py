@@ -340,16 +340,18 @@ def _rounding_margin(scale: float) -> float:
 
 
 ROUNDING_RTOL = 1e-13
+TOLERANCE_B_CAP = 0.125
 
 
 def _tolerance_b(budget: float, sensitivity: float) -> float:
     """The tolerance on sup |B - p|: budget / sensitivity, rounded down to a power of 2 (so that nearby
-    requests, e.g. the knot intervals of one curve, share the surrogate cache), at most 1e-3."""
+    requests, e.g. the knot intervals of one curve, share the surrogate cache), at most 1/8 (B and p
+    lie in [0, 1]; a loose tolerance lets a smooth ERBS use a single surrogate polynomial)."""
     if sensitivity <= 0:
-        return 1e-3
+        return TOLERANCE_B_CAP
     t = budget / sensitivity
     t = 2.0 ** math.floor(math.log2(t))
-    return min(t, 1e-3)
+    return min(t, TOLERANCE_B_CAP)
 
 
 def _surrogate_blend(bfunction: Any, budget: float, sensitivity: float, max_degree: int, scale_note: str):
