@@ -35,6 +35,16 @@ from kernel.erbs_to_nurbs import erbs_to_nurbs  # noqa: E402
 
 TOLERANCES = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 
+NOTES = """Notes.
+- Where we fall short: far more poles than OCC's fits at every tolerance, and far slower than the goal
+  (10 x 10 at 1e-8 in under 0.5 s). OCC's fits need fewer poles but do not meet the tolerance from 1e-5 on
+  (their deviation column), and they prove nothing; ours meet it with a proven bound.
+- Why ours is large: the result keeps the ERBS's parametrisation and C^S Hermite data at all 10 x 10
+  knots, and every breakpoint of the ERB surrogate p becomes a knot of multiplicity degree - m in every
+  ERBS interval (m = 2..4); surfaces use one surrogate for the worst cell. A maximally smooth (C^(n-1))
+  surrogate, per-cell surrogates, and a direct per-interval fit with derivative enclosures are the next
+  steps. Most of the time is the least-squares merge in kernel.bspline.merge_bezier_patches."""
+
 
 def analytic(u, v, order):
     """f(u, v) = (u, v, 0.3 sin(2u) cos(1.5v)) and its partial derivatives up to ``order``."""
@@ -132,6 +142,7 @@ def write_results(rows) -> None:
             _fmt(ours.get("measured")), _fmt(ours.get("seconds"), ".3f"),
             str(o and o["poles"]), _fmt(o and o["deviation"]), str(c3 and c3["poles"]), _fmt(c3 and c3["deviation"]),
             str(c5 and c5["poles"]), _fmt(c5 and c5["deviation"]), _fmt(ratio, ".2f")]) + " |")
+    lines += ["", NOTES]
     path = os.path.join(ROOT, "bench", "RESULTS_erbs_to_nurbs.md")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
