@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from kernel import bspline as bs
 from kernel.nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface
 
-occ = pytest.importorskip("OCP.Geom")
+import OCP.Geom as occ  # noqa: E402  (OCP is installed by `make test`: never skipped)
 from OCP.GeomConvert import GeomConvert_BSplineCurveToBezierCurve  # noqa: E402
 from OCP.gp import gp_Pnt  # noqa: E402
 from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array2OfPnt  # noqa: E402
@@ -223,7 +223,8 @@ def from_occ_surface(o, rational: bool) -> NurbsSurface:
 
 
 def random_insertion(rng, curve):
-    """A knot value (often an existing knot) and an allowed count, or None if nothing can be inserted."""
+    """A knot value (often an existing knot) and an allowed count; three fresh values (multiplicity 0 < p)
+    are always among the options, so there is always one."""
     p = curve.degree
     options = []
     for _ in range(3):
@@ -236,7 +237,7 @@ def random_insertion(rng, curve):
     for u, m in options:
         if m < p:
             return u, int(rng.integers(1, p - m + 1))
-    return None
+    raise AssertionError("unreachable: fresh values can always be inserted")
 
 
 # ----------------------------------------------------------------------------- knot insertion
@@ -246,10 +247,7 @@ def random_insertion(rng, curve):
 def test_insert_knot_matches_occ_and_keeps_geometry(seed):
     rng = np.random.default_rng(seed)
     curve = random_curve(rng, periodic=seed % 2 == 1)
-    what = random_insertion(rng, curve)
-    if what is None:
-        pytest.skip("no insertable knot")
-    u, times = what
+    u, times = random_insertion(rng, curve)
     ours = bs.insert_knot(curve, u, times)
     assert ours.n_poles == curve.n_poles + times
     assert_same_curve(curve, ours)
@@ -431,8 +429,9 @@ def test_occ_increase_degree_bug_on_periodic_c0_curves_is_real():
     occ_points = np.array([[ref.Value(x).X(), ref.Value(x).Y(), ref.Value(x).Z()] for x in u])
     ours = bs.elevate_degree(curve, 1)
     assert np.abs(ours.evaluate(u) - curve.evaluate(u)).max() <= RTOL * np.abs(curve.poles).max()
-    if np.abs(occ_points - curve.evaluate(u)).max() <= 1e-9:
-        pytest.skip("this OCC build elevates periodic C^0 curves correctly")
+    # OCC 7.9.3 moves the curve (by ~1.5 here); if this fails, OCC is fixed and the test above may
+    # compare with OCC's periodic IncreaseDegree directly again
+    assert np.abs(occ_points - curve.evaluate(u)).max() > 1e-3
 
 
 @pytest.mark.parametrize("seed", range(4))
