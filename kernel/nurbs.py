@@ -54,7 +54,7 @@ def _check_degree(degree: Any, name: str) -> int:
 
 def _check_knots(knots: Any, mults: Any, degree: int, periodic: bool, name: str) -> tuple[np.ndarray, np.ndarray]:
     """Validate distinct knots and multiplicities; return them as arrays."""
-    knots_a = np.asarray(knots, dtype=float)
+    knots_a = np.array(knots, dtype=float)  # a copy: the value type freezes it, the caller's stays
     if knots_a.ndim != 1 or knots_a.size < 2:
         raise ValueError(f"{name}knots must be a 1-D sequence of at least 2 values, got shape {knots_a.shape}")
     if not np.all(np.isfinite(knots_a)):
@@ -270,7 +270,7 @@ def _rational_surface_derivatives(hom: np.ndarray, order: int) -> np.ndarray:
 
 def _as_float_array(values: Any, name: str) -> np.ndarray:
     try:
-        arr = np.asarray(values, dtype=float)
+        arr = np.array(values, dtype=float)  # a copy: value types freeze it, the caller's array stays
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be numbers: {exc}") from None
     if not np.all(np.isfinite(arr)):

@@ -131,6 +131,18 @@ def test_dict_round_trip():
     assert np.array_equal(s2.poles, s.poles) and s2.periodic == s.periodic
 
 
+def test_inputs_are_not_modified():
+    """The value types copy what they freeze: the caller's arrays stay writeable and unchanged."""
+    poles, knots, weights = np.arange(12.0).reshape(4, 3), np.array([0.0, 1.0, 2.0]), np.full(4, 2.0)
+    before = poles.copy(), knots.copy(), weights.copy()
+    NurbsCurve(2, knots, [3, 1, 3], poles, weights)
+    spoles = np.zeros((2, 2, 3))
+    NurbsSurface((1, 1), knots[:2], [2, 2], knots[:2], [2, 2], spoles, np.ones((2, 2)))
+    for arr, old in zip((poles, knots, weights), before):
+        assert arr.flags.writeable and np.array_equal(arr, old)
+    assert spoles.flags.writeable
+
+
 def test_values_are_immutable():
     c = NurbsCurve(1, [0, 1], [2, 2], [[0, 0, 0], [1, 0, 0]])
     with pytest.raises(ValueError):
