@@ -170,6 +170,9 @@ class _BezierControl:
     """Control points of a Bezier local piece with its affine map baked in: (points, False), or
     (homogeneous points, True) when it is rational."""
 
+    def baked_poles(self) -> np.ndarray:
+        return _bake_poles(self.matrix, self.poles)
+
     def _bezier_ctrl(self):
         p = self.baked_poles()
         if self.weights is None:
@@ -289,14 +292,10 @@ class BezierLocalCurve(_BezierControl, LocalCurve):
             return bezier_derivatives(self.poles, s, order)
         return rational_bezier_derivatives(self._hom, s, order)
 
-    def baked_poles(self) -> np.ndarray:
-        return _bake_poles(self.matrix, self.poles)
-
     def to_json(self) -> dict:
         p = self.baked_poles()
         return {"kind": "bezier", "poles": p[:, 0].tolist() if self.dim == 1 else p.tolist(),
                 "weights": None if self.weights is None else self.weights.tolist()}
-
 
 
 class NurbsLocalCurve(LocalCurve):
@@ -537,13 +536,9 @@ class BezierLocalPatch(_BezierControl, LocalPatch):
             return patch_derivatives(self.poles, u, v, order)
         return rational_patch_derivatives(self._hom, u, v, order)
 
-    def baked_poles(self) -> np.ndarray:
-        return _bake_poles(self.matrix, self.poles)
-
     def to_json(self) -> dict:
         return {"kind": "bezier", "poles": self.baked_poles().tolist(),
                 "weights": None if self.weights is None else self.weights.tolist()}
-
 
 
 class NurbsLocalPatch(LocalPatch):
