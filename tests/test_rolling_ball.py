@@ -1,0 +1,244 @@
+"""Rolling-ball blends in the exact configurations (kernel.rolling_ball).
+
+Reference: for every case the spine (circle or line of ball centres) is worked out by hand from the
+geometry (comments give the derivation), and every sampled point of the NURBS blend must lie at
+distance R from it, the boundary curves on the two surfaces, the tangent planes equal along them.
+The envelope error is measured with the kernel's analytic distances and, independently, by OCC
+(GeomAPI_ProjectPointOnSurf on Geom_*Surface through the OCP backend).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from freecad_blendspline.backends import get_backend
+from freecad_blendspline.job_blend import occ_envelope_error
+from kernel.envelope import contact_measures, envelope_error
+from kernel.errors import BadInputError, NoContactError, RadiusTooLargeError, UnsupportedError
+from kernel.quadrics import Cone, Cylinder, Plane, Sphere, Torus
+from kernel.rolling_ball import classify, max_radius, rolling_ball_blend
+
+BOX = ((-50.0, -50.0, -50.0), (50.0, 50.0, 50.0))
+
+
+def _grid(face, n=25):
+    (a, b), (c, d) = face.surface.domain
+    uu, vv = np.meshgrid(np.linspace(a, b, n), np.linspace(c, d, n), indexing="ij")
+    return face.surface.evaluate(uu, vv).reshape(-1, 3)
+
+
+def _distance_to_circle(p, centre, axis, rho):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    r = p - np.asarray(centre, float)
+    h = r @ axis
+    perp = np.linalg.norm(r - h[:, None] * axis, axis=1)
+    return np.hypot(perp - rho, h)
+
+
+def _distance_to_line(p, point, direction):
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    r = p - np.asarray(point, float)
+    return np.linalg.norm(r - (r @ d)[:, None] * d, axis=1)
+
+
+def _check_quality(blend, quadrics, radius):
+    ocp = get_backend("ocp")
+    for face in blend.faces:
+        err, _ = envelope_error(face.surface, quadrics, radius, blend.ball_side, 40)
+        assert err <= 1e-12 * max(1.0, radius)
+        occ, _ = occ_envelope_error(face, quadrics, radius, ocp, 16)
+        assert occ <= 1e-9
+        cm = contact_measures(face.surface, quadrics, across=face.across, samples=60)
+        assert cm["gap"] <= 1e-12 * 50
+        assert cm["angle_deg"] <= 1e-6
+    cert = blend.certificate
+    assert cert.exact and cert.bound == 0.0 and cert.measured <= 1e-12 * 50 and cert.samples > 0
+
+
+# (name, quadrics, radius, ball_side, expected spine circle (centre, axis, rho))
+def _torus_cases():
+    cases = []
+    # boss on a plate: plane z = 0, cylinder R3 about z, ball outside both: centre at height 1,
+    # distance 3 + 1 from the axis
+    cases.append(("plane-cylinder boss", (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)),
+                  1.0, (1, 1), ((0, 0, 1), (0, 0, 1), 4.0)))
+    # dome on a plate: sphere R5 centred at z = -2 (above the plane up to z = 3), ball outside both:
+    # centre at height 1 and distance 6 from the sphere centre: rho = sqrt(36 - 3^2)
+    cases.append(("plane-sphere", (Plane((0, 0, 0), (0, 0, 1)), Sphere((0, 0, -2), 5.0)), 1.0, (1, 1),
+                  ((0, 0, 1), (0, 0, 1), math.sqrt(27.0))))
+    # sphere R6 with a coaxial cylinder R2 (anchors.md 1.6: OCC approximates), ball outside both:
+    # rho = 3, |centre| = 7 -> h = sqrt(49 - 9)
+    cases.append(("sphere-coaxial cylinder", (Sphere((0, 0, 0), 6.0), Cylinder((0, 0, 0), (0, 0, 1), 2.0)), 1.0,
+                  (1, 1), ((0, 0, math.sqrt(40.0)), (0, 0, 1), 3.0)))
+    # cone (apex (0,0,10), axis -z, half angle 30 deg) with a coaxial cylinder R2, ball outside both:
+    # the cone's distance at (rho, h): (rho - (10 - h) tan a) cos a = 1 with rho = 3
+    a = math.radians(30.0)
+    h = 10.0 - (3.0 - 1.0 / math.cos(a)) / math.tan(a)
+    cases.append(("cone-coaxial cylinder", (Cone((0, 0, 10), (0, 0, -1), a), Cylinder((0, 0, 0), (0, 0, 1), 2.0)),
+                  1.0, (1, 1), ((0, 0, h), (0, 0, 1), 3.0)))
+    # two spheres R4 at the origin and R3 at (0, 0, 5) (they intersect), ball outside both: centre at
+    # distance 5 and 4 from the two centres: h = (25 - 16 + 25) / 10, rho = sqrt(25 - h^2)
+    h2 = (25.0 - 16.0 + 25.0) / 10.0
+    cases.append(("sphere-sphere", (Sphere((0, 0, 0), 4.0), Sphere((0, 0, 5), 3.0)), 1.0, (1, 1),
+                  ((0, 0, h2), (0, 0, 1), math.sqrt(25.0 - h2 * h2))))
+    # cone boss on a plate: cone apex (0,0,6), axis -z (opening downwards), half angle 45 deg, plane
+    # z = 0, ball outside both: height 1, cone distance (rho - (6 - 1)) cos 45 = 1
+    cases.append(("plane-cone", (Plane((0, 0, 0), (0, 0, 1)), Cone((0, 0, 6), (0, 0, -1), math.pi / 4)), 1.0,
+                  (1, 1), ((0, 0, 1), (0, 0, 1), 5.0 + math.sqrt(2.0))))
+    # cup: plane z = 0 with the ball above it, inside a cylinder R3 (ball_side -1): rho = 3 - 0.5
+    cases.append(("plane-cylinder cup", (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)), 0.5,
+                  (1, -1), ((0, 0, 0.5), (0, 0, 1), 2.5)))
+    # a tilted axis: the boss of the first case moved and rotated
+    ax = np.array([1.0, 2.0, 2.0]) / 3.0
+    o = np.array([1.0, -2.0, 3.0])
+    cases.append(("tilted boss", (Plane(o, ax), Cylinder(o, ax, 3.0)), 1.0, (1, 1), (o + ax, ax, 4.0)))
+    return cases
+
+
+@pytest.mark.parametrize("name, quadrics, radius, sides, spine", _torus_cases(), ids=[c[0] for c in _torus_cases()])
+def test_exact_torus_blends_equal_the_analytic_blend(name, quadrics, radius, sides, spine):
+    assert classify(*quadrics) == "revolution"
+    centre, axis, rho = spine
+    # near: the spine component of this centre (the sphere-cylinder pair has a second one below)
+    blend = rolling_ball_blend(quadrics, radius, sides, bounds=BOX, near=centre)
+    assert blend.exact and len(blend.faces) == 1
+    face = blend.faces[0]
+    assert face.kind == "torus" and isinstance(face.analytic, Torus)
+    assert face.analytic.major_radius == pytest.approx(rho, rel=1e-12)
+    assert face.analytic.minor_radius == pytest.approx(radius, rel=1e-12)
+    assert np.allclose(face.analytic.center, centre, atol=1e-12 * 10)
+    p = _grid(face)
+    assert np.max(np.abs(_distance_to_circle(p, centre, axis, rho) - radius)) <= 1e-12 * 10
+    # the NURBS is OCC's torus with the same placement: compare points with OCC's analytic surface
+    ocp = get_backend("ocp")
+    native = ocp.quadric_to_native(face.analytic)
+    assert np.max(ocp.distance_to_surface(native, p)) <= 1e-12 * 10
+    _check_quality(blend, quadrics, radius)
+
+
+def test_box_edge_is_an_exact_cylinder():
+    # planes x = 0 (outward -x) and y = 0 (outward -y), the solid in x, y > 0, ball inside: the spine
+    # is the line x = y = r along z, clipped to the bounds
+    q = (Plane((0, 0, 0), (-1, 0, 0)), Plane((0, 0, 0), (0, -1, 0)))
+    blend = rolling_ball_blend(q, 2.0, (-1, -1), bounds=((-5, -5, -5), (5, 5, 5)))
+    face, = blend.faces
+    assert face.kind == "cylinder" and face.exact and classify(*q) == "extrusion"
+    p = _grid(face)
+    assert np.max(np.abs(_distance_to_line(p, (2, 2, 0), (0, 0, 1)) - 2.0)) <= 1e-13
+    assert p[:, 2].min() == pytest.approx(-5.0, abs=1e-12) and p[:, 2].max() == pytest.approx(5.0, abs=1e-12)
+    # the quarter arc towards the edge: every point has x, y <= 2 (the side of the edge at the origin)
+    assert np.all(p[:, :2] <= 2.0 + 1e-12)
+    _check_quality(blend, q, 2.0)
+
+
+@pytest.mark.parametrize("case", ["plane-parallel cylinder", "parallel cylinders", "oblique planes"])
+def test_extrusion_cases(case):
+    if case == "plane-parallel cylinder":
+        # cylinder R2 along x, axis at height 1: it cuts the plane z = 0; ball above the plane and outside
+        # the cylinder: centre at height 0.5 and distance 2.5 from the axis (0, 0, 1): y = +-sqrt(2.5^2 - 0.5^2)
+        q = (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 1), (1, 0, 0), 2.0))
+        r, sides = 0.5, (1, 1)
+        lines = [((0, s * math.sqrt(6.0), 0.5), (1, 0, 0)) for s in (1, -1)]
+    elif case == "parallel cylinders":
+        # R3 about z and R2 about the line x = 4: ball outside both at distance 4 and 3: x = (16-9+16)/8
+        q = (Cylinder((0, 0, 0), (0, 0, 1), 3.0), Cylinder((4, 0, 0), (0, 0, 1), 2.0))
+        r, sides = 1.0, (1, 1)
+        x = (16.0 - 9.0 + 16.0) / 8.0
+        lines = [((x, s * math.sqrt(16.0 - x * x), 0), (0, 0, 1)) for s in (1, -1)]
+    else:
+        # planes z = 0 (up) and the plane through the x axis at 60 degrees, ball above both (inside the
+        # wedge of 120 degrees): the spine is on the bisector at distance r from both
+        n1 = np.array([0.0, -math.sin(math.radians(60)), math.cos(math.radians(60))])
+        q = (Plane((0, 0, 0), (0, 0, 1)), Plane((0, 0, 0), n1))
+        r, sides = 1.0, (1, 1)
+        # centre c with c.z = 1 and c.n1 = 1: c = (0, y, 1), -y sin60 + cos60 = 1
+        y = (math.cos(math.radians(60)) - 1.0) / math.sin(math.radians(60))
+        lines = [((0, y, 1), (1, 0, 0))]
+    blend = rolling_ball_blend(q, r, sides, bounds=((-10, -10, -10), (10, 10, 10)))
+    assert blend.exact and len(blend.faces) == len(lines)
+    for face in blend.faces:
+        p = _grid(face)
+        d = min(np.max(np.abs(_distance_to_line(p, pt, di) - r)) for pt, di in lines)
+        assert d <= 1e-12 * 10
+    _check_quality(blend, q, r)
+
+
+def test_sphere_through_coaxial_cylinder_has_two_blends():
+    q = (Sphere((0, 0, 0), 6.0), Cylinder((0, 0, 0), (0, 0, 1), 2.0))
+    blend = rolling_ball_blend(q, 1.0, (1, 1), bounds=BOX)
+    heights = sorted(float(f.analytic.center[2]) for f in blend.faces)
+    assert heights == pytest.approx([-math.sqrt(40.0), math.sqrt(40.0)], rel=1e-12)
+    _check_quality(blend, q, 1.0)
+
+
+def test_two_spine_circles_and_near():
+    # torus (major 5, minor 2) about z cut by the plane z = 0; ball above the plane, outside the tube:
+    # offset circle (rho - 5)^2 + h^2 = 9 meets h = 1 at rho = 5 -+ sqrt(8): an inner and an outer fillet
+    q = (Plane((0, 0, 0), (0, 0, 1)), Torus((0, 0, 0), (0, 0, 1), 5.0, 2.0))
+    blend = rolling_ball_blend(q, 1.0, (1, 1), bounds=BOX)
+    rhos = sorted(f.analytic.major_radius for f in blend.faces)
+    assert rhos == pytest.approx([5 - math.sqrt(8), 5 + math.sqrt(8)], rel=1e-12)
+    _check_quality(blend, q, 1.0)
+    inner = rolling_ball_blend(q, 1.0, (1, 1), bounds=BOX, near=(2.0, 0.0, 0.0))
+    assert [f.analytic.major_radius for f in inner.faces] == pytest.approx([5 - math.sqrt(8)], rel=1e-12)
+
+
+def test_bounds_clip_the_spine_with_characteristic_arcs():
+    q = (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0))
+    box = ((-10.0, -10.0, -10.0), (2.0, 10.0, 10.0))   # x <= 2 cuts the spine circle rho = 4 at x = 2
+    blend = rolling_ball_blend(q, 1.0, (1, 1), bounds=box)
+    face, = blend.faces
+    assert not face.closed
+    spine = face.spine.evaluate(np.linspace(*face.spine.domain, 200))
+    assert np.all(spine[:, 0] <= 2.0 + 1e-12)
+    ends = face.spine.evaluate(np.array(face.spine.domain))
+    assert ends[:, 0] == pytest.approx([2.0, 2.0], abs=1e-12)
+    (u0, u1), _ = face.analytic_range
+    assert u1 - u0 == pytest.approx(2 * math.pi - 2 * math.acos(0.5), rel=1e-12)
+
+
+def test_max_radius_of_a_cup_and_the_error_that_names_it():
+    # ball inside a cylinder R3 resting on the bottom z = 0: spine rho = 3 - r, a torus needs rho > r
+    q = (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0))
+    assert max_radius(q, (1, -1), BOX) == pytest.approx(1.5, rel=1e-10)
+    ok = rolling_ball_blend(q, 1.4, (1, -1), bounds=BOX)
+    assert ok.max_radius == pytest.approx(1.5, rel=1e-10)
+    with pytest.raises(RadiusTooLargeError) as err:
+        rolling_ball_blend(q, 2.0, (1, -1), bounds=BOX)
+    assert err.value.limit == pytest.approx(1.5, rel=1e-10)
+    assert "largest feasible radius is 1.5" in str(err.value)
+
+
+def test_ball_inside_a_small_sphere_is_too_large():
+    # ball inside a sphere R2, above the plane z = 0 through its centre: centre at height r, distance 2 - r
+    # from the sphere centre, rho = sqrt((2 - r)^2 - r^2) > r  <=>  r < 2 / (1 + sqrt 2)
+    q = (Plane((0, 0, 0), (0, 0, 1)), Sphere((0, 0, 0), 2.0))
+    limit = 2.0 / (1.0 + math.sqrt(2.0))
+    assert max_radius(q, (1, -1), BOX) == pytest.approx(limit, rel=1e-10)
+    with pytest.raises(RadiusTooLargeError) as err:
+        rolling_ball_blend(q, 1.0, (1, -1), bounds=BOX)
+    assert err.value.limit == pytest.approx(limit, rel=1e-10)
+
+
+@pytest.mark.parametrize("args, kind", [
+    (((Plane((0, 0, 0), (0, 0, 1)), Plane((0, 0, 5), (0, 0, 1))), 1.0, (1, 1)), NoContactError),
+    (((Plane((0, 0, 0), (0, 0, 1)), Plane((0, 0, 0), (0, 0, 1))), 1.0, (1, 1)), BadInputError),
+    (((Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)), -1.0, (1, 1)), BadInputError),
+    (((Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)), float("nan"), (1, 1)), BadInputError),
+    (((Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)), 1.0, (1, 0)), BadInputError),
+    (((Plane((0, 0, 0), (0, 0, 1)), "cylinder"), 1.0, (1, 1)), UnsupportedError),
+    (((Sphere((0, 0, 0), 2.0), Sphere((0, 0, 0), 5.0)), 1.0, (1, -1)), NoContactError),
+])
+def test_bad_input(args, kind):
+    with pytest.raises(kind) as err:
+        rolling_ball_blend(*args, bounds=BOX)
+    assert str(err.value)
+
+
+def test_infinite_cylinder_needs_bounds():
+    q = (Plane((0, 0, 0), (-1, 0, 0)), Plane((0, 0, 0), (0, -1, 0)))
+    with pytest.raises(BadInputError, match="bounds"):
+        rolling_ball_blend(q, 1.0, (-1, -1))
