@@ -300,3 +300,7 @@ def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+# jobs defined in their own modules register themselves on import (they import this module's helpers)
+from . import job_blend  # noqa: E402,F401
