@@ -25,10 +25,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .nurbs import NurbsSurface
+from .nurbs import NurbsCurve, NurbsSurface
 from .quadrics import Quadric
 
-__all__ = ["surface_points_normals", "envelope_error", "contact_measures"]
+__all__ = ["surface_points_normals", "grid_points_normals", "envelope_error", "contact_measures"]
 
 _DEGENERATE = 1e-12  # |S_u x S_v| relative to |S_u| |S_v| below which the normal is taken nearby
 _NUDGE = 1e-7  # relative parameter offset used to take the normal at a degenerate point
@@ -65,6 +65,15 @@ def _check_samples(samples: int | Sequence[int]) -> tuple[int, int]:
     return nu, nv
 
 
+def _degenerate(nn: np.ndarray, su: np.ndarray, sv: np.ndarray) -> np.ndarray:
+    """Samples whose normal is not reliable: ``|S_u x S_v|`` at most 1e-12 of ``|S_u| |S_v|`` there,
+    or at most 1e-10 of the largest ``|S_u| |S_v|`` of the batch (a collapsed iso-curve whose
+    tiny derivative is rounding noise, e.g. a blend section that shrinks to a point)."""
+    scale = np.linalg.norm(su, axis=-1) * np.linalg.norm(sv, axis=-1)
+    ref = float(np.max(scale)) if scale.size else 0.0
+    return ~(nn > _DEGENERATE * scale) | (nn <= 1e-10 * ref)
+
+
 def surface_points_normals(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Points and unit normals ``S_u x S_v / |S_u x S_v|`` at broadcast (u, v).
 
@@ -78,18 +87,57 @@ def surface_points_normals(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) 
     su, sv = d[1, 0], d[0, 1]
     n = np.cross(su, sv)
     nn = np.linalg.norm(n, axis=-1)
-    scale = np.linalg.norm(su, axis=-1) * np.linalg.norm(sv, axis=-1)
-    bad = ~(nn > _DEGENERATE * scale)
+    bad = _degenerate(nn, su, sv)
     if np.any(bad):
-        (u0, u1), (v0, v1) = surface.domain
-        ub, vb = u[bad], v[bad]
-        ub = ub + _NUDGE * (u1 - u0) * np.sign(0.5 * (u0 + u1) - ub)
-        vb = vb + _NUDGE * (v1 - v0) * np.sign(0.5 * (v0 + v1) - vb)
-        db = surface.derivatives(ub, vb, 1)
-        n[bad] = np.cross(db[1, 0], db[0, 1])
+        n[bad] = _nudged_normals(surface, u[bad], v[bad])
         nn = np.linalg.norm(n, axis=-1)
-        if not np.all(nn > 0.0):
-            raise ValueError("the surface is degenerate (S_u x S_v = 0) on an open set of samples")
+    return p, n / nn[..., None]
+
+
+def _nudged_normals(surface: NurbsSurface, ub: np.ndarray, vb: np.ndarray) -> np.ndarray:
+    """Unnormalised normals at parameters moved by 1e-7 of the domain towards its centre."""
+    (u0, u1), (v0, v1) = surface.domain
+    ub = ub + _NUDGE * (u1 - u0) * np.sign(0.5 * (u0 + u1) - ub)
+    vb = vb + _NUDGE * (v1 - v0) * np.sign(0.5 * (v0 + v1) - vb)
+    db = surface.derivatives(ub, vb, 1)
+    n = np.cross(db[1, 0], db[0, 1])
+    if not np.all(np.linalg.norm(n, axis=-1) > 0.0):
+        raise ValueError("the surface is degenerate (S_u x S_v = 0) on an open set of samples")
+    return n
+
+
+def _basis_table(degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool, t: np.ndarray) -> np.ndarray:
+    """Values and first derivatives of all basis functions at t: shape (2, len(t), n_poles)
+    (the curve with identity poles: its coordinates are the basis functions)."""
+    n = int(np.sum(mults[:-1])) if periodic else int(np.sum(mults)) - degree - 1
+    return NurbsCurve(degree, knots, mults, np.eye(n), None, periodic).derivatives(t, 1)
+
+
+def grid_points_normals(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and unit normals on the tensor grid ``u x v`` (shapes (nu, nv, 3)), by contracting
+    the per-direction basis tables with the homogeneous poles (much faster than pointwise
+    evaluation); degenerate normals as :func:`surface_points_normals`."""
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    bu = _basis_table(surface.degree[0], surface.knots_u, surface.mults_u, surface.periodic[0], u)
+    bv = _basis_table(surface.degree[1], surface.knots_v, surface.mults_v, surface.periodic[1], v)
+    h = surface.homogeneous_poles()
+    a00 = np.einsum("ia,jb,abc->ijc", bu[0], bv[0], h, optimize=True)
+    a10 = np.einsum("ia,jb,abc->ijc", bu[1], bv[0], h, optimize=True)
+    a01 = np.einsum("ia,jb,abc->ijc", bu[0], bv[1], h, optimize=True)
+    w = a00[..., 3:]
+    p = a00[..., :3] / w
+    su = (a10[..., :3] - a10[..., 3:] * p) / w
+    sv = (a01[..., :3] - a01[..., 3:] * p) / w
+    n = np.cross(su, sv)
+    nn = np.linalg.norm(n, axis=-1)
+    bad = _degenerate(nn, su, sv)
+    if np.any(bad):
+        uu, vv = np.meshgrid(u, v, indexing="ij")
+        nb = _nudged_normals(surface, uu[bad], vv[bad])
+        out = n / np.where(bad, 1.0, nn)[..., None]
+        out[bad] = nb / np.linalg.norm(nb, axis=-1)[..., None]
+        return p, out
     return p, n / nn[..., None]
 
 
@@ -113,8 +161,7 @@ def envelope_error(surface: NurbsSurface, quadrics: tuple[Quadric, Quadric], rad
         raise ValueError(f"ball_side must be a pair of +1 / -1, got {ball_side!r}")
     nu, nv = _check_samples(samples)
     (u0, u1), (v0, v1) = surface.domain
-    uu, vv = np.meshgrid(np.linspace(u0, u1, nu), np.linspace(v0, v1, nv), indexing="ij")
-    p, n = surface_points_normals(surface, uu.ravel(), vv.ravel())
+    p, n = grid_points_normals(surface, np.linspace(u0, u1, nu), np.linspace(v0, v1, nv))
     best = np.inf
     for s in (1.0, -1.0):
         c = p + (s * r) * n
