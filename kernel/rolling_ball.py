@@ -245,12 +245,24 @@ def common_direction(q0: Quadric, q1: Quadric) -> np.ndarray | None:
     return d if abs(float(d @ planes[0].frame.z_dir)) <= _ANGLE_EPS * 1e3 else None
 
 
-def classify(q0: Quadric, q1: Quadric) -> str:
-    """'revolution', 'extrusion' or 'general' (see the module docstring)."""
+def classify(q0: Quadric, q1: Quadric, radius: float | None = None, ball_side: Sequence[int] = (1, 1)) -> str:
+    """'revolution', 'extrusion', 'conic' or 'general' (see the module docstring).  Two cylinders
+    with intersecting axes are 'conic' only when their offsets have equal radii, which depends on
+    ``radius`` and ``ball_side`` (without a radius they are 'general')."""
     if common_axis(q0, q1) is not None:
         return "revolution"
     if common_direction(q0, q1) is not None:
         return "extrusion"
+    kinds = {type(q0), type(q1)}
+    if Plane in kinds and (Cylinder in kinds or Cone in kinds):
+        return "conic"
+    if kinds == {Cylinder} and radius is not None:
+        r0, r1 = q0.radius + ball_side[0] * radius, q1.radius + ball_side[1] * radius
+        if r0 > 0 and abs(r0 - r1) <= 1e-12 * max(r0, r1):
+            w = q1.frame.origin - q0.frame.origin
+            c = np.cross(q0.frame.z_dir, q1.frame.z_dir)
+            if abs(float(w @ c)) / float(np.linalg.norm(c)) <= _REL_EPS * max(_scale(q0), _scale(q1)):
+                return "conic"
     return "general"
 
 
@@ -302,29 +314,22 @@ def _check_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray] | None:
     return lo, hi
 
 
-def _circle_intervals(c: np.ndarray, rho: float, x: np.ndarray, y: np.ndarray,
-                      bounds: tuple[np.ndarray, np.ndarray] | None) -> list[tuple[float, float]]:
-    """Parameter intervals [a, b] (b - a <= 2 pi) where c + rho (cos u x + sin u y) is inside the box."""
-    if bounds is None:
-        return [(0.0, 2.0 * math.pi)]
-    lo, hi = bounds
+def _trig_intervals(constraints: Sequence[tuple[float, float, float]], inside: Any) -> list[tuple[float, float]]:
+    """Intervals [a, b] of theta (b - a <= 2 pi) where every ``A cos + B sin + C <= 0``.
+
+    The boundary angles are the exact roots ``phase +- acos(-C / amp)`` of each constraint; the
+    arcs between consecutive roots are kept when ``inside(midpoint)`` holds.
+    """
     roots = []
-    for i in range(3):
-        a, b = rho * x[i], rho * y[i]
+    for a, b, c in constraints:
         amp = math.hypot(a, b)
         if amp == 0.0:
             continue
         phase = math.atan2(b, a)
-        for level in (lo[i], hi[i]):
-            s = (level - c[i]) / amp
-            if -1.0 < s < 1.0:
-                acs = math.acos(s)
-                roots += [(phase + acs) % (2 * math.pi), (phase - acs) % (2 * math.pi)]
-
-    def inside(u: float) -> bool:
-        p = c + rho * (math.cos(u) * x + math.sin(u) * y)
-        return bool(np.all(p >= lo) and np.all(p <= hi))
-
+        s = -c / amp
+        if -1.0 < s < 1.0:
+            acs = math.acos(s)
+            roots += [(phase + acs) % (2 * math.pi), (phase - acs) % (2 * math.pi)]
     if not roots:
         return [(0.0, 2.0 * math.pi)] if inside(0.0) else []
     roots = sorted(set(roots))
@@ -346,6 +351,35 @@ def _circle_intervals(c: np.ndarray, rho: float, x: np.ndarray, y: np.ndarray,
     if len(merged) == 1 and merged[0][1] - merged[0][0] >= 2 * math.pi - 1e-12:
         return [(0.0, 2.0 * math.pi)]
     return [(a, b) for a, b in merged]
+
+
+def _box_constraints(bounds: tuple[np.ndarray, np.ndarray], num: np.ndarray,
+                     den: np.ndarray | None = None) -> list[tuple[float, float, float]]:
+    """Box constraints on the point ``num @ (cos, sin, 1) / den @ (cos, sin, 1)`` (den > 0), each
+    as (A, B, C) with ``A cos + B sin + C <= 0``; ``num`` is (3, 3): columns for cos, sin, 1."""
+    lo, hi = bounds
+    den = np.array([0.0, 0.0, 1.0]) if den is None else den
+    out = []
+    for i in range(3):
+        out.append(tuple(num[i] - hi[i] * den))
+        out.append(tuple(lo[i] * den - num[i]))
+    return out
+
+
+def _circle_intervals(c: np.ndarray, rho: float, x: np.ndarray, y: np.ndarray,
+                      bounds: tuple[np.ndarray, np.ndarray] | None) -> list[tuple[float, float]]:
+    """Parameter intervals [a, b] (b - a <= 2 pi) where c + rho (cos u x + sin u y) is inside the box
+    (x, y need not be orthonormal: an ellipse works the same)."""
+    if bounds is None:
+        return [(0.0, 2.0 * math.pi)]
+    lo, hi = bounds
+    num = np.column_stack([rho * x, rho * y, c])
+
+    def inside(u: float) -> bool:
+        p = c + rho * (math.cos(u) * x + math.sin(u) * y)
+        return bool(np.all(p >= lo) and np.all(p <= hi))
+
+    return _trig_intervals(_box_constraints(bounds, num), inside)
 
 
 def _line_interval(p: np.ndarray, d: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> tuple[float, float] | None:
@@ -525,6 +559,270 @@ def _cylinder_faces(quadrics, radius, sides, sp: _Spine, bounds) -> list[BlendFa
                       cyl, ((u0, u0 + delta), interval), False)]
 
 
+# --------------------------------------------------------------------------- conic spines
+
+
+@dataclass(frozen=True)
+class _ConicSpine:
+    """A spine that is a conic: ``m(theta) = num @ T / den @ T`` with ``T = (cos, sin, 1)`` and
+    ``den @ T > 0`` on ``intervals``; ``normals[k]`` gives the unit normal of quadric k at the
+    contact point as ``("const", n)`` or ``("trig", N)`` (``n = N @ T``), so the contact point is
+    ``c_k = m - ball_side[k] R n_k`` (F.2 table), rational in theta."""
+    num: np.ndarray
+    den: np.ndarray
+    normals: tuple
+    intervals: tuple
+
+
+def _trig(theta: np.ndarray) -> np.ndarray:
+    theta = np.asarray(theta, dtype=float)
+    return np.stack([np.cos(theta), np.sin(theta), np.ones_like(theta)], axis=-1)
+
+
+def _conic_point_derivatives(sp: _ConicSpine, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """m, m', m'' at theta (quotient rule on N / D)."""
+    t = _trig(theta)
+    t1 = np.stack([-t[..., 1], t[..., 0], np.zeros_like(t[..., 0])], axis=-1)
+    t2 = np.stack([-t[..., 0], -t[..., 1], np.zeros_like(t[..., 0])], axis=-1)
+    n0, n1, n2 = t @ sp.num.T, t1 @ sp.num.T, t2 @ sp.num.T
+    d0, d1, d2 = t @ sp.den, t1 @ sp.den, t2 @ sp.den
+    m = n0 / d0[..., None]
+    m1 = (n1 - m * d1[..., None]) / d0[..., None]
+    m2 = (n2 - 2.0 * m1 * d1[..., None] - m * d2[..., None]) / d0[..., None]
+    return m, m1, m2
+
+
+def _conic_normal(kind_n: tuple, theta: np.ndarray) -> np.ndarray:
+    if kind_n[0] == "const":
+        return np.broadcast_to(kind_n[1], np.shape(theta) + (3,))
+    return _trig(theta) @ kind_n[1].T
+
+
+def _plane_cylinder_conic(cyl: Cylinder, s_cyl: int, p_point: np.ndarray, p_normal: np.ndarray,
+                          radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The ellipse offset-cylinder n plane: (num, den, trig normal of the cylinder)."""
+    rho = cyl.radius + s_cyl * radius
+    if not rho > 0.0:
+        return None
+    f = cyl.frame
+    nd = float(p_normal @ f.z_dir)
+    if abs(nd) <= _ANGLE_EPS * 1e3:
+        return None
+    num = np.column_stack([rho * f.x_dir - (rho * float(p_normal @ f.x_dir) / nd) * f.z_dir,
+                           rho * f.y_dir - (rho * float(p_normal @ f.y_dir) / nd) * f.z_dir,
+                           f.origin + (float(p_normal @ (p_point - f.origin)) / nd) * f.z_dir])
+    normal = np.column_stack([f.x_dir, f.y_dir, np.zeros(3)])
+    return num, np.array([0.0, 0.0, 1.0]), normal
+
+
+def _conic_spines(quadrics: Sequence[Quadric], radius: float, sides: Sequence[int],
+                  bounds: tuple[np.ndarray, np.ndarray] | None) -> list[_ConicSpine]:
+    """Conic spines of plane-cylinder, plane-cone (oblique) and equal-offset cylinders with
+    intersecting axes (two ellipses in the bisector planes), clipped to the bounds."""
+    q0, q1 = quadrics
+    raw: list[tuple[np.ndarray, np.ndarray, tuple]] = []
+    kinds = {type(q0), type(q1)}
+    if Plane in kinds and (Cylinder in kinds or Cone in kinds):
+        k_pl = 0 if isinstance(q0, Plane) else 1
+        pl, other = quadrics[k_pl], quadrics[1 - k_pl]
+        s_pl, s_ot = sides[k_pl], sides[1 - k_pl]
+        n_p = pl.frame.z_dir
+        p_pt = pl.frame.origin + s_pl * radius * n_p
+        if isinstance(other, Cylinder):
+            got = _plane_cylinder_conic(other, s_ot, p_pt, n_p, radius)
+            if got is None:
+                return []
+            num, den, n_ot = got
+        else:
+            f = other.frame
+            phi = other.half_angle
+            apex = f.origin - (s_ot * radius / math.sin(phi)) * f.z_dir
+            c0 = float(n_p @ (p_pt - apex))
+            if abs(c0) <= _REL_EPS * max(_scale(pl), _scale(other)):
+                return []
+            sg = math.copysign(1.0, c0)
+            tphi = math.tan(phi)
+            den = sg * np.array([tphi * float(n_p @ f.x_dir), tphi * float(n_p @ f.y_dir), float(n_p @ f.z_dir)])
+            num = np.outer(apex, den) + abs(c0) * np.column_stack([tphi * f.x_dir, tphi * f.y_dir, f.z_dir])
+            n_ot = np.column_stack([math.cos(phi) * f.x_dir, math.cos(phi) * f.y_dir, -math.sin(phi) * f.z_dir])
+        normals = [None, None]
+        normals[k_pl] = ("const", n_p)
+        normals[1 - k_pl] = ("trig", n_ot)
+        raw.append((num, den, tuple(normals)))
+    elif isinstance(q0, Cylinder) and isinstance(q1, Cylinder):
+        r0, r1 = q0.radius + sides[0] * radius, q1.radius + sides[1] * radius
+        d0, d1 = q0.frame.z_dir, q1.frame.z_dir
+        if not (r0 > 0 and abs(r0 - r1) <= 1e-12 * max(r0, r1)) or _parallel(d0, d1):
+            return []
+        # the axes must intersect: closest points of the two lines coincide
+        w = q1.frame.origin - q0.frame.origin
+        c = np.cross(d0, d1)
+        if abs(float(w @ c)) / float(np.linalg.norm(c)) > _REL_EPS * max(_scale(q0), _scale(q1)):
+            return []
+        t0 = float(np.cross(w, d1) @ c) / float(c @ c)
+        o = q0.frame.origin + t0 * d0
+        proj = np.eye(3) - np.outer(d1, d1)
+        for nb in (d0 - d1, d0 + d1):
+            nb = nb / np.linalg.norm(nb)
+            num, den, n0 = _plane_cylinder_conic(q0, sides[0], o, nb, radius)
+            # normal of cylinder 1 at the contact: (m - a1)_perp / r1, affine in m
+            a_mat = proj / r1
+            n1 = a_mat @ num
+            n1[:, 2] -= a_mat @ q1.frame.origin
+            raw.append((num, den, (("trig", n0), ("trig", n1))))
+    out = []
+    for num, den, normals in raw:
+        def inside(theta: float, num=num, den=den) -> bool:
+            t = _trig(np.array(theta))
+            dd = float(t @ den)
+            if dd <= 0.0:
+                return False
+            if bounds is None:
+                return True
+            p = (t @ num.T) / dd
+            return bool(np.all(p >= bounds[0]) and np.all(p <= bounds[1]))
+
+        cons = [tuple(-den)]
+        if bounds is not None:
+            cons += _box_constraints(bounds, num, den)
+        intervals = _trig_intervals(cons, inside)
+        if intervals:
+            out.append(_ConicSpine(num, den, normals, tuple(intervals)))
+    return out
+
+
+def _conic_reason(quadrics, radius, sides, sp: _ConicSpine, bounds) -> str:
+    """'' when the pipe along the conic is a regular blend on all its intervals, else why not."""
+    scale = max(_scale(quadrics[0]), _scale(quadrics[1]), radius)
+    for a, b in sp.intervals:
+        if bounds is None and b - a < 2 * math.pi - 1e-12:
+            return "unbounded"
+        theta = np.linspace(a, b, 401)
+        m, m1, m2 = _conic_point_derivatives(sp, theta)
+        kappa = np.linalg.norm(np.cross(m1, m2), axis=1) / np.linalg.norm(m1, axis=1) ** 3
+        if np.max(kappa) * radius >= 1.0 - 1e-12:
+            return "self-intersection"
+        for q, s in zip(quadrics, sides):
+            if np.max(np.abs(q.signed_distance(m) - s * radius)) > 1e-8 * scale:
+                return "contact off the surface"
+        ang = _conic_arc_angles(sp, theta, radius, sides)
+        # the section may shrink to a point where the surfaces are tangent (the equal-radius tee):
+        # the faces are split there (_zero_arc_splits); only tangency everywhere is rejected
+        if np.max(ang) < _MIN_ARC:
+            return "tangent"
+        if np.max(ang) > _MAX_ARC:
+            return "half turn"
+    return ""
+
+
+def _conic_arc_angles(sp: _ConicSpine, theta: np.ndarray, radius: float, sides: Sequence[int]) -> np.ndarray:
+    """Angle of the section arc (between the two contact directions) at theta."""
+    dirs = [-s * _conic_normal(nk, theta) for s, nk in zip(sides, sp.normals)]
+    return np.arctan2(np.linalg.norm(np.cross(dirs[0], dirs[1]), axis=-1), np.sum(dirs[0] * dirs[1], axis=-1))
+
+
+def _zero_arc_splits(sp: _ConicSpine, interval: tuple[float, float], radius: float,
+                     sides: Sequence[int]) -> list[tuple[float, float]]:
+    """The interval split at the parameters where the section arc shrinks to a point (surfaces
+    tangent there), located by golden-section search on the arc angle to 1e-15 relative."""
+    a, b = interval
+    full = b - a >= 2 * math.pi - 1e-12
+    step = (b - a) / 4000
+    # a closed spine is scanned past both ends, so that a zero at the seam is found too
+    theta = np.linspace(a - step, b + step, 4003) if full else np.linspace(a, b, 4001)
+    ang = _conic_arc_angles(sp, theta, radius, sides)
+    cuts: list[float] = []
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    for i in range(1, len(theta) - 1):
+        if ang[i] <= ang[i - 1] and ang[i] <= ang[i + 1] and ang[i] < 1e-2:
+            lo, hi = theta[i - 1], theta[i + 1]
+            for _ in range(200):
+                x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+                if _conic_arc_angles(sp, np.array(x1), radius, sides) < _conic_arc_angles(sp, np.array(x2), radius, sides):
+                    hi = x2
+                else:
+                    lo = x1
+                if hi - lo <= 1e-15 * max(1.0, abs(lo)):
+                    break
+            t = 0.5 * (lo + hi)
+            if float(_conic_arc_angles(sp, np.array(t), radius, sides)) < 1e-7:
+                if full:
+                    t = a + (t - a) % (2 * math.pi)
+                    if abs(t - b) <= 1e-9:
+                        t = a
+                if not any(abs(t - c) <= 1e-9 for c in cuts):
+                    cuts.append(t)
+    cuts.sort()
+    if full and cuts:  # a closed spine cut at its zero points: start at the first cut
+        edges = cuts + [cuts[0] + 2 * math.pi]
+    else:
+        edges = [a] + [t for t in cuts if a + 1e-9 < t < b - 1e-9] + [b]
+    return [(edges[k], edges[k + 1]) for k in range(len(edges) - 1)]
+
+
+def _bezier_pieces_to_curve(breaks: np.ndarray, pieces: list[np.ndarray]) -> NurbsCurve:
+    """A C0 NURBS curve from homogeneous Bezier pieces (each (p+1, 4)) sharing their end poles."""
+    p = pieces[0].shape[0] - 1
+    hom = np.vstack([pieces[0]] + [pc[1:] for pc in pieces[1:]])
+    mults = [p + 1] + [p] * (len(pieces) - 1) + [p + 1]
+    return NurbsCurve(p, breaks, mults, hom[:, :3] / hom[:, 3:], hom[:, 3])
+
+
+def _conic_curves(sp: _ConicSpine, interval: tuple[float, float], radius: float,
+                  sides: Sequence[int]) -> tuple[NurbsCurve, NurbsCurve, NurbsCurve]:
+    """The spine and the two contact curves as exact rational NURBS on one theta interval."""
+    from .bezier import product
+    from .quadrics import circle_arc_nurbs
+
+    a, b = interval
+    max_arc = 2 * math.pi / 3
+    for _ in range(8):
+        arc = circle_arc_nurbs(a, b, max_arc)
+        h = np.column_stack([arc.poles * arc.weights[:, None], arc.weights])  # (w cos, w sin, w)
+        if np.all(h @ sp.den > 0.0):
+            break
+        max_arc *= 0.5
+    else:  # pragma: no cover - den > 0 on the closed interval makes fine arcs positive
+        raise UnsupportedError("the conic spine's rational form has no positive weights on this interval")
+    wm = h @ sp.den
+    xm = h @ sp.num.T
+    spine = NurbsCurve(2, arc.knots, arc.mults, xm / wm[:, None], wm)
+    ellipse = bool(np.all(sp.den == np.array([0.0, 0.0, 1.0])))
+    contacts = []
+    for s, nk in zip(sides, sp.normals):
+        if nk[0] == "const":
+            xc = xm - s * radius * np.outer(wm, nk[1])
+            contacts.append(NurbsCurve(2, arc.knots, arc.mults, xc / wm[:, None], wm))
+        elif ellipse:
+            xc = xm - s * radius * (h @ nk[1].T)
+            contacts.append(NurbsCurve(2, arc.knots, arc.mults, xc / wm[:, None], wm))
+        else:  # c = (X w - sR (N.H) D) / (D w): degree 4 on each piece
+            pieces = []
+            for k in range(len(arc.knots) - 1):
+                sl = slice(2 * k, 2 * k + 3)
+                x_, w_, d_ = xm[sl], h[sl, 2], wm[sl]
+                nn = h[sl] @ nk[1].T
+                num = product(x_, w_[:, None]) - s * radius * product(nn, d_[:, None])
+                den = product(d_[:, None], w_[:, None])
+                pieces.append(np.hstack([num, den]))
+            contacts.append(_bezier_pieces_to_curve(arc.knots, pieces))
+    return spine, contacts[0], contacts[1]
+
+
+def _conic_faces(quadrics, radius, sides, sp: _ConicSpine) -> list[BlendFace]:
+    from .canal import canal_arc_surface
+
+    faces = []
+    pieces = [iv for interval in sp.intervals for iv in _zero_arc_splits(sp, interval, radius, sides)]
+    for interval in pieces:
+        spine, c0, c1 = _conic_curves(sp, interval, radius, sides)
+        surf = canal_arc_surface(spine, radius, c0, c1)
+        closed = interval[1] - interval[0] >= 2 * math.pi - 1e-12
+        faces.append(BlendFace(surf, "pipe", True, "v", spine, (iso_curve(surf, "v", False), iso_curve(surf, "v", True)),
+                               None, None, closed))
+    return faces
+
+
 # --------------------------------------------------------------------------- entry points
 
 
@@ -567,15 +865,16 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
     1e-12 relative.  None when no limit is found up to 1e6 times the model scale (or the size of
     the bounds).  Only for the exact configurations; the general case raises UnsupportedError."""
     (q0, q1), _, sides, _ = _check_inputs(quadrics, 1.0, ball_side, 1.0)
-    config = classify(q0, q1)
+    config = classify(q0, q1, start, sides)
     if config == "general":
         raise UnsupportedError("max_radius is computed for the exact (coaxial or extrusion) configurations only")
     box = _check_bounds(bounds)
     nearp = None if near is None else np.asarray(near, dtype=float)
 
     def feasible(r: float) -> bool:
-        ok = [sp for sp, why in _feasible_spines((q0, q1), r, sides, config, box) if not why]
-        return bool(ok)
+        if config == "conic":
+            return any(not _conic_reason((q0, q1), r, sides, sp, box) for sp in _conic_spines((q0, q1), r, sides, box))
+        return any(not why for _, why in _feasible_spines((q0, q1), r, sides, config, box))
 
     scale = max(_scale(q0), _scale(q1))
     top = 1e6 * scale if box is None else 2.0 * float(np.linalg.norm(box[1] - box[0]))
@@ -620,10 +919,16 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     """
     (q0, q1), radius, sides, tolerance = _check_inputs(quadrics, radius, ball_side, tolerance)
     box = _check_bounds(bounds)
-    config = classify(q0, q1)
+    config = classify(q0, q1, radius, sides)
     if config == "general":
         return _general_blend((q0, q1), radius, sides, box, near, tolerance)
-    spines = _feasible_spines((q0, q1), radius, sides, config, box)
+    if config == "conic":
+        spines = [(sp, _conic_reason((q0, q1), radius, sides, sp, box)) for sp in _conic_spines((q0, q1), radius, sides, box)]
+        if any(why == "unbounded" for _, why in spines):
+            raise BadInputError(f"the spine of the blend of {_describe(q0)} and {_describe(q1)} is unbounded "
+                                "(a parabola or hyperbola): give 'bounds' to limit it")
+    else:
+        spines = _feasible_spines((q0, q1), radius, sides, config, box)
     good = [sp for sp, why in spines if not why]
     if not good:
         reasons = sorted({why for _, why in spines})
@@ -646,7 +951,10 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
         good = [min(good, key=lambda sp: _distance_to_spine(sp, p))]
     faces: list[BlendFace] = []
     for sp in good:
-        faces += (_torus_faces if sp.kind == "circle" else _cylinder_faces)((q0, q1), radius, sides, sp, box)
+        if config == "conic":
+            faces += _conic_faces((q0, q1), radius, sides, sp)
+        else:
+            faces += (_torus_faces if sp.kind == "circle" else _cylinder_faces)((q0, q1), radius, sides, sp, box)
     if not faces:
         raise NoContactError(f"no part of the blend of {_describe(q0)} and {_describe(q1)} lies inside the bounds")
     from .envelope import envelope_error
@@ -654,21 +962,30 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     for f in faces:
         e, n = envelope_error(f.surface, (q0, q1), radius, sides, measure_samples)
         measured, samples = max(measured, e), samples + n
-    kind = "torus" if config == "revolution" else "cylinder"
+    kind, curve = {"revolution": ("torus", "circle"), "extrusion": ("cylinder", "line"),
+                   "conic": ("pipe along a conic (rational arcs between rational contact curves)", "conic")}[config]
     cert = Certificate(tolerance, 0.0, float(measured), int(samples),
-                       f"exact {kind} ({config} configuration: the spine is a "
-                       f"{'circle' if kind == 'torus' else 'line'}); measured: envelope error of the NURBS "
-                       f"at {measure_samples}x{measure_samples} samples per face", exact=True).require()
+                       f"exact {kind} ({config} configuration: the spine is a {curve}); measured: envelope "
+                       f"error of the NURBS at {measure_samples}x{measure_samples} samples per face",
+                       exact=True).require()
     try:
         limit = max_radius((q0, q1), sides, bounds, near, start=radius)
     except RadiusTooLargeError:  # pragma: no cover - max_radius does not raise it
         limit = None
     return RollingBallBlend(tuple(faces), cert, config, radius, sides, limit,
-                            {"spines": [{"kind": sp.kind, "point": sp.point.tolist(), "direction": sp.direction.tolist(),
-                                         "rho": sp.rho} for sp in good]})
+                            {"spines": [_spine_record(sp) for sp in good]})
 
 
-def _distance_to_spine(sp: _Spine, p: np.ndarray) -> float:
+def _spine_record(sp: Any) -> dict:
+    if isinstance(sp, _ConicSpine):
+        return {"kind": "conic", "intervals": [list(iv) for iv in sp.intervals]}
+    return {"kind": sp.kind, "point": sp.point.tolist(), "direction": sp.direction.tolist(), "rho": sp.rho}
+
+
+def _distance_to_spine(sp: Any, p: np.ndarray) -> float:
+    if isinstance(sp, _ConicSpine):
+        pts = [_conic_point_derivatives(sp, np.linspace(a, b, 721))[0] for a, b in sp.intervals]
+        return float(min(np.min(np.linalg.norm(q - p, axis=1)) for q in pts))
     r = p - sp.point
     along = float(r @ sp.direction)
     perp = float(np.linalg.norm(r - along * sp.direction))

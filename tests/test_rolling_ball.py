@@ -242,3 +242,112 @@ def test_infinite_cylinder_needs_bounds():
     q = (Plane((0, 0, 0), (-1, 0, 0)), Plane((0, 0, 0), (0, -1, 0)))
     with pytest.raises(BadInputError, match="bounds"):
         rolling_ball_blend(q, 1.0, (-1, -1))
+
+
+# --------------------------------------------------------------------------- pipes along conics
+
+
+def _min_distance_to_curve(points, curve_fn, derivative_fn, t_grid):
+    """Distance of each point to the parametric curve: dense sampling, then Newton on (p - m).m' = 0."""
+    m = curve_fn(t_grid)
+    d = np.linalg.norm(points[:, None, :] - m[None, :, :], axis=2)
+    t = t_grid[np.argmin(d, axis=1)]
+    for _ in range(30):
+        m, m1, m2 = curve_fn(t), derivative_fn(t, 1), derivative_fn(t, 2)
+        r = points - m
+        f = np.sum(r * m1, axis=1)
+        fp = np.sum(r * m2, axis=1) - np.sum(m1 * m1, axis=1)
+        t = t - f / fp
+    return np.linalg.norm(points - curve_fn(t), axis=1)
+
+
+def test_equal_cylinder_tee_is_an_exact_pipe_along_ellipses():
+    # cylinders y^2 + z^2 = 1 and x^2 + z^2 = 1, ball R = 1/4 outside both (canal_digest.md F.6, G.15):
+    # the spine is (5/4)(cos t, +-cos t, sin t) in the bisector planes, the blend an exact (6, 2) pipe;
+    # the sections shrink to points where the cylinders are tangent (top and bottom): four faces
+    q = (Cylinder((0, 0, 0), (1, 0, 0), 1.0), Cylinder((0, 0, 0), (0, 1, 0), 1.0))
+    assert classify(*q, 0.25, (1, 1)) == "conic"
+    blend = rolling_ball_blend(q, 0.25, (1, 1), bounds=BOX)
+    assert blend.exact and len(blend.faces) == 4
+    assert all(f.surface.degree == (6, 2) and f.kind == "pipe" for f in blend.faces)
+    tt = np.linspace(0, 2 * math.pi, 2001)
+    spines = [
+        (lambda t, s=s: 1.25 * np.stack([np.cos(t), s * np.cos(t), np.sin(t)], axis=-1),
+         lambda t, k, s=s: 1.25 * np.stack([np.cos(t + k * math.pi / 2), s * np.cos(t + k * math.pi / 2),
+                                            np.sin(t + k * math.pi / 2)], axis=-1))
+        for s in (1.0, -1.0)]
+    for face in blend.faces:
+        p = _grid(face, 21)
+        d = min(np.max(np.abs(_min_distance_to_curve(p, f, df, tt) - 0.25)) for f, df in spines)
+        assert d <= 1e-12
+    _check_quality_pipe(blend, q, 0.25)
+
+
+def _check_quality_pipe(blend, quadrics, radius, angle_deg=1e-3):
+    ocp = get_backend("ocp")
+    for face in blend.faces:
+        err, _ = envelope_error(face.surface, quadrics, radius, blend.ball_side, 40)
+        assert err <= 1e-12
+        occ, _ = occ_envelope_error(face, quadrics, radius, ocp, 16)
+        assert occ <= 1e-9
+        cm = contact_measures(face.surface, quadrics, across=face.across, samples=60)
+        assert cm["gap"] <= 1e-12 and cm["angle_deg"] <= angle_deg
+        assert face.surface.weights.min() > 0
+    assert blend.certificate.exact and blend.certificate.measured <= 1e-12
+
+
+@pytest.mark.parametrize("beta_deg", [30.0, 45.0, 70.0])
+def test_oblique_plane_cylinder_pipe_and_its_radius_limit(beta_deg):
+    # plane z = 0, cylinder of radius 1 whose axis makes the angle beta with the plane normal; ball above
+    # the plane, outside the cylinder: the spine is the ellipse with semi-axes 1 + r and (1 + r)/cos beta
+    # in z = r, of largest curvature 1 / ((1 + r) cos beta): the pipe exists for r < cos b / (1 - cos b)
+    b = math.radians(beta_deg)
+    q = (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, math.sin(b), math.cos(b)), 1.0))
+    r = 0.3
+    blend = rolling_ball_blend(q, r, (1, 1), bounds=BOX)
+    face, = blend.faces
+    assert face.closed and face.surface.degree == (6, 2)
+    # analytic spine: in z = r, the points at distance 1 + r from the axis (0, sin b, cos b) t
+    rho = 1.0 + r
+    # the spine's ball centres: at distance 1 + r from the axis and at height r
+    spine = face.spine.evaluate(np.linspace(*face.spine.domain, 300))
+    axis = np.array([0.0, math.sin(b), math.cos(b)])
+    dist_axis = np.linalg.norm(spine - (spine @ axis)[:, None] * axis, axis=1)
+    assert np.max(np.abs(dist_axis - rho)) <= 1e-12 and np.max(np.abs(spine[:, 2] - r)) <= 1e-12
+    _check_quality_pipe(blend, q, r)
+    limit = math.cos(b) / (1.0 - math.cos(b))
+    assert blend.max_radius == pytest.approx(limit, rel=1e-9)
+    with pytest.raises(RadiusTooLargeError) as err:
+        rolling_ball_blend(q, 1.1 * limit, (1, 1), bounds=((-1e3,) * 3, (1e3,) * 3))
+    assert err.value.limit == pytest.approx(limit, rel=1e-9)
+
+
+def test_oblique_plane_cone_pipe_clipped_by_bounds():
+    # a cone whose axis is tilted so that the plane z = 0 cuts the offset cone in an ellipse, and a
+    # steeper tilt where the spine is a hyperbola, clipped by the box (its ends on the box faces)
+    q = (Plane((0, 0, 0), (0, 0, 1)), Cone((0, 0, 3), (0.2, 0, -1), 0.5))
+    blend = rolling_ball_blend(q, 0.3, (1, 1), bounds=BOX)
+    assert len(blend.faces) == 1 and blend.faces[0].closed
+    _check_quality_pipe(blend, q, 0.3)
+    steep = (Plane((0, 0, 0), (0, 0, 1)), Cone((0, 0, 3), (1.0, 0, -0.3), 0.5))
+    box = ((-8.0, -8.0, -8.0), (8.0, 8.0, 8.0))
+    blend = rolling_ball_blend(steep, 0.3, (1, 1), bounds=box)
+    assert blend.faces and not any(f.closed for f in blend.faces)
+    for face in blend.faces:
+        ends = face.spine.evaluate(np.array(face.spine.domain))
+        assert np.all(np.isclose(np.abs(ends[:, :2]), 8.0, atol=1e-9).any(axis=1))
+    _check_quality_pipe(blend, steep, 0.3)
+    with pytest.raises(BadInputError, match="unbounded"):
+        rolling_ball_blend(steep, 0.3, (1, 1))
+
+
+def test_pipe_surface_matches_occ_evaluation():
+    q = (Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 1, 1), 1.0))
+    face = rolling_ball_blend(q, 0.3, (1, 1), bounds=BOX).faces[0]
+    ocp = get_backend("ocp")
+    native = ocp.surface_to_native(face.surface)
+    (a, b), (c, d) = face.surface.domain
+    u, v = np.meshgrid(np.linspace(a, b, 17), np.linspace(c, d, 5), indexing="ij")
+    ours = face.surface.evaluate(u, v).reshape(-1, 3)
+    occ = ocp.evaluate_surface(native, u.ravel(), v.ravel())
+    assert np.max(np.abs(ours - occ)) <= 1e-13 * 10
