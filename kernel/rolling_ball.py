@@ -68,7 +68,9 @@ class BlendFace:
     surface it is a patch of (a :class:`Torus` or :class:`Cylinder`) with ``analytic_range`` its
     ((u0, u1), (v0, v1)) in that surface's OCC parametrisation, or None for a fitted surface.
     ``spine`` (the ball centres) and ``contacts`` (on quadric 0 and 1) are 3D NURBS curves in the
-    along-spine parameter of ``surface``.
+    along-spine parameter of ``surface``; ``pcurves`` the contacts in each quadric's (u, v) in the
+    same parameter (:func:`kernel.pcurves.pcurve_on_quadric`), ``pcurve_deviation`` their measured
+    3D deviation from the contacts.
     """
 
     surface: NurbsSurface
@@ -80,6 +82,8 @@ class BlendFace:
     analytic: Quadric | None = None
     analytic_range: tuple[tuple[float, float], tuple[float, float]] | None = None
     closed: bool = False
+    pcurves: tuple[NurbsCurve, NurbsCurve] | None = None
+    pcurve_deviation: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.across not in ("u", "v"):
@@ -957,6 +961,7 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
             faces += (_torus_faces if sp.kind == "circle" else _cylinder_faces)((q0, q1), radius, sides, sp, box)
     if not faces:
         raise NoContactError(f"no part of the blend of {_describe(q0)} and {_describe(q1)} lies inside the bounds")
+    faces = [_with_pcurves(f, (q0, q1)) for f in faces]
     from .envelope import envelope_error
     measured, samples = 0.0, 0
     for f in faces:
@@ -974,6 +979,15 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
         limit = None
     return RollingBallBlend(tuple(faces), cert, config, radius, sides, limit,
                             {"spines": [_spine_record(sp) for sp in good]})
+
+
+def _with_pcurves(face: BlendFace, quadrics: Sequence[Quadric]) -> BlendFace:
+    from dataclasses import replace
+
+    from .pcurves import pcurve_on_quadric
+
+    got = [pcurve_on_quadric(c, q) for c, q in zip(face.contacts, quadrics)]
+    return replace(face, pcurves=(got[0][0], got[1][0]), pcurve_deviation=(got[0][1], got[1][1]))
 
 
 def _spine_record(sp: Any) -> dict:
@@ -1013,7 +1027,7 @@ def _general_blend(quadrics, radius, sides, box, near, tolerance) -> RollingBall
     for br in branches:
         fit = fit_rolling_ball(quadrics, radius, sides, br, tolerance)
         faces.append(BlendFace(fit.surface, "approximated", False, fit.across, fit.spine, tuple(fit.contacts),
-                               None, None, bool(br.closed)))
+                               None, None, bool(br.closed), tuple(fit.pcurves), tuple(fit.pcurve_deviation)))
         certs.append(fit.certificate)
     cert = Certificate(tolerance, max(c.bound for c in certs), max(c.measured for c in certs),
                        sum(c.samples for c in certs), certs[0].method).require()

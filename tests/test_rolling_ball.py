@@ -351,3 +351,26 @@ def test_pipe_surface_matches_occ_evaluation():
     ours = face.surface.evaluate(u, v).reshape(-1, 3)
     occ = ocp.evaluate_surface(native, u.ravel(), v.ravel())
     assert np.max(np.abs(ours - occ)) <= 1e-13 * 10
+
+
+@pytest.mark.parametrize("case", ["boss", "tee", "box edge", "plane-cone"])
+def test_pcurves_map_onto_the_contact_curves(case):
+    """Each face's pcurves, evaluated by OCC's analytic surface of the quadric, give the contact curves
+    (the boundary curves of the blend NURBS) to 1e-10; on planes exactly (to rounding)."""
+    q, r, sides, box = {
+        "boss": ((Plane((0, 0, 0), (0, 0, 1)), Cylinder((0, 0, 0), (0, 0, 1), 3.0)), 1.0, (1, 1), BOX),
+        "tee": ((Cylinder((0, 0, 0), (1, 0, 0), 1.0), Cylinder((0, 0, 0), (0, 1, 0), 1.0)), 0.25, (1, 1), BOX),
+        "box edge": ((Plane((0, 0, 0), (-1, 0, 0)), Plane((0, 0, 0), (0, -1, 0))), 2.0, (-1, -1),
+                     ((-5, -5, -5), (5, 5, 5))),
+        "plane-cone": ((Plane((0, 0, 0), (0, 0, 1)), Cone((0, 0, 3), (0.2, 0, -1), 0.5)), 0.3, (1, 1), BOX),
+    }[case]
+    ocp = get_backend("ocp")
+    for face in rolling_ball_blend(q, r, sides, bounds=box).faces:
+        for k in (0, 1):
+            pc, contact = face.pcurves[k], face.contacts[k]
+            t = np.linspace(*contact.domain, 301)
+            uv = pc.evaluate(t)
+            on_surface = ocp.evaluate_surface(ocp.quadric_to_native(q[k]), uv[:, 0], uv[:, 1])
+            dev = np.max(np.linalg.norm(on_surface - contact.evaluate(t), axis=1))
+            assert dev <= (1e-13 * 10 if isinstance(q[k], Plane) else 1e-10 * 5)
+            assert face.pcurve_deviation[k] <= 1e-10 * 5
