@@ -866,7 +866,8 @@ def canal_surface(spine: NurbsCurve, radius: float | NurbsCurve, tolerance: floa
     a given rational ``touching`` curve (formula (3)); a constant radius on a line or circle spine
     (tensor product, see :func:`_tensor_canal`; theta from n = default_x_direction(line direction) or
     from the circle's axis, oriented so the spine turns counter-clockwise); a constant radius on any
-    other planar spine, where ``c = m + r n_plane`` is a rational touching curve (conics: pipes).
+    other planar spine, where ``c = m + r n_plane`` is a rational touching curve (conics: pipes; n
+    oriented so that the spine turns counter-clockwise about it on the whole).
     ``arc=(th0, th1)`` is measured from the touching curve about m'; exact only for a
     Pythagorean-hodograph spine (lines, circles), otherwise approximated.  Everything else: the
     approximation of the module docstring, angles measured from ``touching`` if given, else from the
@@ -890,6 +891,9 @@ def canal_surface(spine: NurbsCurve, radius: float | NurbsCurve, tolerance: floa
             return [surf], Certificate(float(tolerance), 0.0, measured, samples, method, exact=True).require()
         n = _plane_normal(canal.spine)
         if n is not None:
+            d = canal.spine_derivatives(canal.sample_parameters(8), 2)
+            if np.sum(np.cross(d[1], d[2]) @ n) < 0:  # orient n so the spine turns counter-clockwise
+                n = -n
             touching = canal.spine.with_poles(canal.spine.poles + canal.radius * n)
             how = "touching curve m + r n on the planar spine's side"
     if touching is not None:
