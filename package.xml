@@ -17,8 +17,8 @@
       <subdirectory>./</subdirectory>
       <icon>resources/icons/BlendSplineWorkbench.svg</icon>
       <freecadmin>0.20</freecadmin>
-      <depend>numpy</depend>
-      <depend>scipy</depend>
+      <depend type="python">numpy</depend>
+      <depend type="python">scipy</depend>
       <tag>fillet</tag>
       <tag>blend</tag>
       <tag>NURBS</tag>

@@ -89,6 +89,155 @@ def finish(code):
     os._exit(code)
 
 
+ERBS_COMMANDS = ["BlendSpline_ErbsCurve", "BlendSpline_ErbsSurface", "BlendSpline_ConvertToNurbs",
+                 "BlendSpline_DeviationCheck"]
+
+
+def active_states():
+    """IsActive of every ERBS command, as FreeCAD sees it (the command's own IsActive)."""
+    from freecad_blendspline.gui.commands import COMMANDS
+    return {name: bool(COMMANDS[name].IsActive()) for name in ERBS_COMMANDS}
+
+
+def select(obj=None, sub=None):
+    FreeCADGui.Selection.clearSelection()
+    if obj is not None:
+        FreeCADGui.Selection.addSelection(obj, sub) if sub else FreeCADGui.Selection.addSelection(obj)
+    QtGui.QApplication.processEvents()
+
+
+def run_erbs_tools(mw):
+    """The ERBS commands: registration, IsActive against the selection, the Convert task panel."""
+    stage("erbs_commands")
+    registered = set(FreeCADGui.listCommands())
+    R["erbs_registered"] = {name: name in registered for name in ERBS_COMMANDS}
+    R["erbs_pixmaps"] = {name: FreeCADGui.Command.get(name).getInfo().get("pixmap") for name in ERBS_COMMANDS}
+    for bar in mw.findChildren(QtGui.QToolBar):
+        if bar.windowTitle().replace("&", "") == "BlendSpline":
+            R["blendspline_toolbar"] = [a.text().replace("&", "") for a in bar.actions()]
+
+    stage("erbs_selection")
+    doc = FreeCAD.newDocument("Probe")
+    cyl = doc.addObject("Part::Cylinder", "Cyl")
+    cyl.Radius, cyl.Height = 5.0, 10.0
+    doc.recompute()
+    names = lambda kind, pred: [f"{kind}{i + 1}" for i, e in
+                                enumerate(cyl.Shape.Edges if kind == "Edge" else cyl.Shape.Faces) if pred(e)]
+    circle = names("Edge", lambda e: e.Curve.TypeId == "Part::GeomCircle")[0]
+    lateral = names("Face", lambda f: f.Surface.TypeId == "Part::GeomCylinder")[0]
+    R["selection_states"] = {}
+    select()
+    R["selection_states"]["nothing"] = active_states()
+    select(cyl, circle)
+    R["selection_states"]["edge"] = active_states()
+    select(cyl, lateral)
+    R["selection_states"]["face"] = active_states()
+    select(cyl)
+    R["selection_states"]["object"] = active_states()
+
+    stage("erbs_curve")
+    select(cyl, circle)
+    FreeCADGui.runCommand("BlendSpline_ErbsCurve")
+    curve = doc.getObject("ErbsCurve")
+    R["erbs_curve"] = None if curve is None else {
+        "state": curve.State, "error": curve.Error, "bound": curve.CertificateBound,
+        "edges": len(curve.Shape.Edges), "valid": curve.Shape.isValid(),
+        "icon": curve.ViewObject.Proxy.getIcon() if curve.ViewObject.Proxy else None}
+    select(curve)
+    R["selection_states"]["erbs_curve"] = active_states()
+
+    stage("convert_panel")
+    select(cyl, lateral)
+    FreeCADGui.runCommand("BlendSpline_ConvertToNurbs")
+    QtGui.QApplication.processEvents()
+    from freecad_blendspline.gui import task_convert
+    panel = task_convert.ACTIVE
+    R["panel"] = {"open": FreeCADGui.Control.activeDialog(), "found": panel is not None}
+    objects_before = sorted(o.Name for o in doc.Objects)
+    panel.tolerance.setText("1e-16")  # below the exact conversion's measured rounding: must fail
+    R["panel"]["bad_accept"] = panel.accept()
+    R["panel"]["bad_status"] = panel.status.text()
+    R["panel"]["open_after_bad"] = FreeCADGui.Control.activeDialog()
+    R["panel"]["objects_intact"] = sorted(o.Name for o in doc.Objects) == objects_before
+    R["panel"]["others_valid"] = all("Invalid" not in o.State for o in doc.Objects)
+    panel.tolerance.setText("1e-7")
+    panel.max_degree.setValue(11)
+    R["panel"]["good_accept"] = panel.accept()
+    R["panel"]["open_after_good"] = FreeCADGui.Control.activeDialog()
+    conv = [o for o in doc.Objects if o.Name not in objects_before]
+    R["panel"]["created"] = [o.Name for o in conv]
+    if conv:
+        c = conv[0]
+        R["panel"]["feature"] = {"state": c.State, "tolerance": c.Tolerance, "bound": c.CertificateBound,
+                                 "measured": c.CertificateMeasured, "exact": c.CertificateExact,
+                                 "surface": c.Shape.Faces[0].Surface.TypeId if c.Shape.Faces else None,
+                                 "valid": c.Shape.isValid(), "poles": list(c.Poles)}
+    R["panel"]["cylinder_hidden"] = not cyl.ViewObject.Visibility
+
+    stage("convert_edit")  # double-click / setEdit reopens the panel on the feature
+    if conv:
+        c = conv[0]
+        FreeCADGui.ActiveDocument.setEdit(c.Name)
+        QtGui.QApplication.processEvents()
+        panel = task_convert.ACTIVE
+        e = R["panel_edit"] = {"found": panel is not None and panel.feature is c,
+                               "shown_tolerance": panel.tolerance.text() if panel else None}
+        panel.tolerance.setText("1e-16")
+        e["bad_accept"] = panel.accept()
+        e["restored"] = (c.Tolerance, c.State)
+        panel.tolerance.setText("1e-6")
+        e["good_accept"] = panel.accept()
+        e["after"] = (c.Tolerance, c.State, FreeCADGui.Control.activeDialog())
+
+    stage("erbs_surface")
+    cyl2 = doc.addObject("Part::Cylinder", "Cyl2")
+    cyl2.Radius, cyl2.Height = 4.0, 8.0
+    cyl2.Placement.Base = FreeCAD.Vector(14, 0, 0)
+    doc.recompute()
+    select(cyl2, lateral)
+    FreeCADGui.runCommand("BlendSpline_ErbsSurface")
+    surf = doc.getObject("ErbsSurface")
+    surf.LocalDegreeV, surf.Tolerance = 1, 1e-3  # the default ERB: a certified approximate conversion
+    doc.recompute()
+    select(surf)
+    R["selection_states"]["erbs_surface"] = active_states()
+    from freecad_blendspline.gui.features import make_convert_to_nurbs
+    conv2 = make_convert_to_nurbs(surf, Tolerance=1e-3)
+    doc.recompute()
+    cyl2.ViewObject.Visibility = False
+    surf.ViewObject.Visibility = False
+    select(conv2)
+    R["selection_states"]["converted_erbs"] = active_states()
+    FreeCADGui.runCommand("BlendSpline_DeviationCheck")
+    root = conv2.ViewObject.RootNode
+    R["deviation_node"] = any(root.getChild(i).getName() == "BlendSplineDeviation"
+                              for i in range(root.getNumChildren()))
+    R["erbs_surface"] = {"state": surf.State, "conv_state": conv2.State, "exact": conv2.CertificateExact,
+                         "valid": conv2.Shape.isValid(), "bound_ok": 0 < conv2.CertificateBound <= 1e-3}
+    select()
+    FreeCADGui.ActiveDocument.ActiveView.viewIsometric()
+    FreeCADGui.SendMsgToActiveView("ViewFit")
+
+
+def screenshot(mw, path):
+    """The main window (QWidget.grab), with the 3D view drawn in: grab() does not read the OpenGL
+    framebuffer under Xvfb, so the view is rendered offscreen (View3DInventor.saveImage) and painted in."""
+    shot = mw.grab()
+    mdi = mw.findChild(QtGui.QMdiArea)
+    sub = mdi.activeSubWindow() if mdi is not None else None
+    view = FreeCADGui.ActiveDocument.ActiveView if FreeCADGui.ActiveDocument else None
+    if sub is not None and view is not None:
+        w = sub.widget()
+        rect = QtCore.QRect(w.mapTo(mw, QtCore.QPoint(0, 0)), w.size())
+        tmp = path + ".view.png"
+        view.saveImage(tmp, rect.width(), rect.height(), "White")
+        painter = QtGui.QPainter(shot)
+        painter.drawImage(rect, QtGui.QImage(tmp))
+        painter.end()
+        R["view_rendered"] = os.path.getsize(tmp) > 0
+    return shot.save(path)
+
+
 def run():
     try:
         stage("list")
@@ -125,10 +274,13 @@ def run():
         stage("run_about")  # shows a modal QMessageBox, which close_modal_dialogs records and closes
         FreeCADGui.runCommand("BlendSpline_About")
 
+        run_erbs_tools(mw)
+
         stage("screenshot")
         if SHOT:
-            QtGui.QApplication.processEvents()
-            R["screenshot"] = bool(mw.grab().save(SHOT))
+            for _ in range(5):
+                QtGui.QApplication.processEvents()
+            R["screenshot"] = bool(screenshot(mw, SHOT))
         stage("done")
     except Exception:
         R["error"] = traceback.format_exc()
@@ -237,7 +389,7 @@ def gui_run(repo_root: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
         f"\n--- stdout (tail)\n{out[-3000:]}\n--- stderr (tail)\n{err[-3000:]}\n--- log (tail)\n{log[-4000:]}"
     )
     return {"rc": rc, "result": result, "stdout": out, "stderr": err, "log": log, "context": context,
-            "mod_link": link}
+            "mod_link": link, "screenshot": shot}
 
 
 def test_freecad_ran_the_probe(gui_run: dict) -> None:
@@ -273,20 +425,128 @@ def test_about_command_and_menu(gui_run: dict) -> None:
     assert Path(r["about_pixmap"]).name == "BlendSplineAbout.svg" and Path(r["about_pixmap"]).is_file()
     assert "BlendSpline" in r["menus"], r["menus"]
     assert "BlendSpline" in r["workbench_menus"], r["workbench_menus"]
-    assert r["blendspline_menu"] == ["About BlendSpline"]
+    assert r["blendspline_menu"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check", "",
+                                     "About BlendSpline"]
     # exactly one modal dialog: the About box, opened by the command; none from a failure anywhere else
     dialogs = r["dialogs"]
     assert [(d["stage"], d["title"]) for d in dialogs] == [("run_about", "About BlendSpline")], dialogs
     assert "BlendSpline 0.1.0" in dialogs[0]["text"]
 
 
+EXPECTED_EXCEPTION = "kernel.errors.ToleranceUnreachableError'>: requested tolerance 1e-16 not met"
+
+
+def traceback_blocks(text: str) -> list[list[str]]:
+    """Each Python traceback in text: its lines from "Traceback (most recent call last)" to the exception
+    line (the first line after it that is not indented)."""
+    lines = text.splitlines()
+    blocks = []
+    for i, line in enumerate(lines):
+        if "Traceback (most recent call last)" in line:
+            block = [line]
+            for nxt in lines[i + 1:]:
+                block.append(nxt)
+                if nxt and not nxt.startswith(" "):
+                    break
+            blocks.append(block)
+    return blocks
+
+
+def unexpected_tracebacks(text: str) -> list[list[str]]:
+    """Tracebacks other than FreeCAD's report of the probe's deliberately failing Convert feature."""
+    return [b for b in traceback_blocks(text) if EXPECTED_EXCEPTION not in b[-1]]
+
+
 def test_no_python_errors_reported(gui_run: dict) -> None:
-    """No traceback anywhere, no error in FreeCAD's report, no warning that names BlendSpline."""
+    """No traceback anywhere, no warning that names BlendSpline, and in FreeCAD's report only the errors of
+    the one failure the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16)."""
     streams = {"stdout": gui_run["stdout"], "stderr": gui_run["stderr"], "log": gui_run["log"]}
-    tracebacks = [name for name, s in streams.items() if "Traceback (most recent call last)" in s]
+    # FreeCAD 0.20 reports a failing Python feature's exception with its traceback: only that one is expected
+    tracebacks = [name for name, s in streams.items() if unexpected_tracebacks(s)]
     assert not tracebacks, f"Python traceback in {tracebacks}" + gui_run["context"]
     log_lines = gui_run["log"].splitlines()
     errors = [line for line in log_lines if line.startswith("Err:")]
-    assert not errors, "\n".join(errors) + gui_run["context"]
+    in_traceback = {line for block in traceback_blocks(gui_run["log"]) for line in block}
+    expected = {"Err: Recompute failed! Please check report view."}  # FreeCAD's own note on that failure
+    unexpected = [line for line in errors if "1e-16" not in line and line not in in_traceback | expected]
+    assert not unexpected, "\n".join(unexpected) + gui_run["context"]
+    # the provoked failure is in the Report view, from the feature and from the panel
+    assert any("Convert to NURBS failed" in line and "1e-16" in line for line in errors), errors
     warnings = [line for line in log_lines if line.startswith("Wrn:") and "blendspline" in line.lower()]
     assert not warnings, "\n".join(warnings)
+
+
+# ------------------------------------------------------------------------------------- ERBS tools
+
+ERBS_COMMANDS = ["BlendSpline_ErbsCurve", "BlendSpline_ErbsSurface", "BlendSpline_ConvertToNurbs",
+                 "BlendSpline_DeviationCheck"]
+
+
+def test_erbs_commands_registered_with_icons(gui_run: dict, repo_root: Path) -> None:
+    r = gui_run["result"] or {}
+    assert r.get("erbs_registered") == {name: True for name in ERBS_COMMANDS}, gui_run["context"]
+    for name, pixmap in r["erbs_pixmaps"].items():
+        path = Path(pixmap)
+        assert path.is_file() and path.suffix == ".svg" and path.resolve().is_relative_to(repo_root), (name, pixmap)
+    assert len(set(r["erbs_pixmaps"].values())) == len(ERBS_COMMANDS)  # one icon per command
+    assert r["blendspline_toolbar"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check"]
+
+
+def test_is_active_follows_the_selection(gui_run: dict) -> None:
+    states = (gui_run["result"] or {}).get("selection_states")
+    assert states is not None, gui_run["context"]
+    curve, surface, convert, deviation = ERBS_COMMANDS
+    assert not any(states["nothing"].values()), states
+    assert not any(states["object"].values()), states  # a whole solid is neither an edge nor a face
+    assert states["edge"] == {curve: True, surface: False, convert: False, deviation: False}
+    assert states["face"] == {curve: False, surface: True, convert: True, deviation: False}
+    assert states["erbs_curve"][convert] is True and states["erbs_curve"][curve] is False
+    assert states["erbs_surface"][convert] is True and states["erbs_surface"][deviation] is False
+    assert states["converted_erbs"][deviation] is True and states["converted_erbs"][convert] is False
+
+
+def test_erbs_curve_command(gui_run: dict) -> None:
+    c = (gui_run["result"] or {}).get("erbs_curve")
+    assert c is not None, gui_run["context"]
+    assert c["state"] == ["Up-to-date"] and c["error"] == "" and c["edges"] == 1 and c["valid"], c
+    assert 0 < c["bound"] <= 1e-6  # the default tolerance, certified
+    assert Path(c["icon"]).name == "BlendSplineErbsCurve.svg"
+
+
+def test_convert_task_panel(gui_run: dict) -> None:
+    p = (gui_run["result"] or {}).get("panel")
+    assert p is not None, gui_run["context"]
+    assert p["open"] and p["found"]
+    # an unreachable tolerance: the panel stays open, says why, and the document is as before
+    assert p["bad_accept"] is False and p["open_after_bad"]
+    assert "Failed" in p["bad_status"] and "1e-16" in p["bad_status"], p["bad_status"]
+    assert p["objects_intact"] and p["others_valid"]
+    # a reachable one: the feature is made, certified, and the panel closes
+    assert p["good_accept"] is True and not p["open_after_good"]
+    assert len(p["created"]) == 1
+    f = p["feature"]
+    assert f["state"] == ["Up-to-date"] and f["tolerance"] == 1e-7 and f["valid"]
+    assert f["exact"] and f["bound"] == 0.0 and f["measured"] <= 1e-7
+    assert f["surface"] == "Part::GeomBSplineSurface" and len(f["poles"]) == 2
+    assert p["cylinder_hidden"]
+    # editing the feature: a failure restores its tolerance, a success updates it
+    e = (gui_run["result"] or {})["panel_edit"]
+    assert e["found"] and e["shown_tolerance"] == "1e-07"
+    assert e["bad_accept"] is False and e["restored"] == [1e-7, ["Up-to-date"]]
+    assert e["good_accept"] is True and e["after"] == [1e-6, ["Up-to-date"], False]
+
+
+def test_erbs_surface_and_deviation_check(gui_run: dict) -> None:
+    r = gui_run["result"] or {}
+    s = r.get("erbs_surface")
+    assert s is not None, gui_run["context"]
+    assert s == {"state": ["Up-to-date"], "conv_state": ["Up-to-date"], "exact": False, "valid": True,
+                 "bound_ok": True}
+    assert r["deviation_node"] is True
+
+
+def test_screenshot_written(gui_run: dict) -> None:
+    r = gui_run["result"] or {}
+    assert r.get("screenshot") is True, gui_run["context"]
+    shot = gui_run["screenshot"]
+    assert shot.is_file() and shot.stat().st_size > 10_000

@@ -9,11 +9,15 @@ Geometry never lives here: a feature's `execute` calls the kernel and a backend,
 import os
 
 #: modules under freecad_blendspline.gui that register commands when imported
-COMMAND_MODULES = ("about",)
+COMMAND_MODULES = ("about", "commands")
 
-#: command names shown in the workbench's toolbar and menu, in order
-TOOLBAR_COMMANDS: list[str] = []
-MENU_COMMANDS: list[str] = ["BlendSpline_About"]
+#: the ERBS / conversion tools (freecad_blendspline.gui.commands)
+ERBS_COMMANDS: list[str] = ["BlendSpline_ErbsCurve", "BlendSpline_ErbsSurface", "BlendSpline_ConvertToNurbs",
+                            "BlendSpline_DeviationCheck"]
+
+#: command names shown in the workbench's toolbar and menu, in order ("Separator" draws a line)
+TOOLBAR_COMMANDS: list[str] = list(ERBS_COMMANDS)
+MENU_COMMANDS: list[str] = ERBS_COMMANDS + ["Separator", "BlendSpline_About"]
 
 #: the Mod folder, i.e. the repository root holding InitGui.py, package.xml and resources/
 MOD_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
