@@ -911,12 +911,13 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
 
 def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Sequence[int] = (1, 1), *,
                        bounds: Any = None, near: Any = None, tolerance: float = DEFAULT_TOLERANCE,
-                       measure_samples: int = 48) -> RollingBallBlend:
+                       measure_samples: int = 48, with_max_radius: bool = True) -> RollingBallBlend:
     """The rolling-ball blend of constant ``radius`` between two quadrics (module docstring).
 
     Returns the blend faces (exact tori or cylinders where the configuration allows, else fitted
     rational B-splines), its :class:`Certificate` (exact: bound 0, measured = the envelope error of
-    the NURBS faces at samples) and the largest feasible radius.  Errors: :class:`BadInputError`
+    the NURBS faces at samples) and the largest feasible radius (:func:`max_radius`; skipped, None,
+    with ``with_max_radius=False``).  Errors: :class:`BadInputError`
     (bad numbers, same surface, tangent surfaces), :class:`NoContactError` (the offsets do not meet
     in the bounds, for no radius), :class:`RadiusTooLargeError` with ``limit`` (a smaller radius
     works), :class:`ToleranceUnreachableError` (general case).
@@ -973,10 +974,7 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
                        f"exact {kind} ({config} configuration: the spine is a {curve}); measured: envelope "
                        f"error of the NURBS at {measure_samples}x{measure_samples} samples per face",
                        exact=True).require()
-    try:
-        limit = max_radius((q0, q1), sides, bounds, near, start=radius)
-    except RadiusTooLargeError:  # pragma: no cover - max_radius does not raise it
-        limit = None
+    limit = max_radius((q0, q1), sides, bounds, near, start=radius) if with_max_radius else None
     return RollingBallBlend(tuple(faces), cert, config, radius, sides, limit,
                             {"spines": [_spine_record(sp) for sp in good]})
 
