@@ -1023,7 +1023,8 @@ def _general_blend(quadrics, radius, sides, box, near, tolerance) -> RollingBall
     branches = trace_offset_intersection(offsets[0], offsets[1], box, near=near)
     faces, certs = [], []
     for br in branches:
-        fit = fit_rolling_ball(quadrics, radius, sides, br, tolerance)
+        # the contact curves within 1e-9 of the surfaces (issue 5), whatever the envelope tolerance
+        fit = fit_rolling_ball(quadrics, radius, sides, br, tolerance, gap_tolerance=min(tolerance, 1e-9))
         faces.append(BlendFace(fit.surface, "approximated", False, fit.across, fit.spine, tuple(fit.contacts),
                                None, None, bool(br.closed), tuple(fit.pcurves), tuple(fit.pcurve_deviation)))
         certs.append(fit.certificate)
