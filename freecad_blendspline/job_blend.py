@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from kernel.errors import BadInputError, UnsupportedError
+from kernel.errors import BadInputError
 from kernel.quadrics import quadric_from_dict
 
 from .jobs import JobContext, JobResult, face_record, number_field, register_job
@@ -21,11 +21,12 @@ from .jobs import JobContext, JobResult, face_record, number_field, register_job
 __all__ = ["job_blend", "occ_envelope_error"]
 
 
-def occ_envelope_error(face: Any, quadrics: Any, radius: float, backend: Any, n: int = 24) -> tuple[float, int]:
+def occ_envelope_error(face: Any, quadrics: Any, radius: Any, backend: Any, n: int = 24) -> tuple[float, int]:
     """Envelope error of a blend face measured by OCC: for an n x n grid of NURBS points p with unit
     normal n (kernel evaluation of the face's poles), the ball centre c = p + s R n (s the side that
     fits better, as :func:`kernel.envelope.envelope_error`) must be at OCC-projected distance R from
-    both quadrics.  Returns (max | dist - R |, samples)."""
+    both quadrics.  ``radius``: a number, or a scalar NURBS law R(u) over the face's along-edge
+    parameter u (variable-radius faces).  Returns (max | dist - R |, samples)."""
     from kernel.envelope import surface_points_normals
 
     surf = face.surface
@@ -33,11 +34,13 @@ def occ_envelope_error(face: Any, quadrics: Any, radius: float, backend: Any, n:
     uu, vv = np.meshgrid(np.linspace(a, b, n), np.linspace(c, d, n), indexing="ij")
     p, nrm = surface_points_normals(surf, uu, vv)
     p, nrm = p.reshape(-1, 3), nrm.reshape(-1, 3)
+    # a variable radius law r(u) over the along-edge parameter u of the face, or a constant
+    r = (radius.evaluate(uu.ravel())[:, 0] if hasattr(radius, "evaluate") else np.full(len(p), float(radius)))
     natives = [backend.quadric_to_native(q) for q in quadrics]
     best = math.inf
     for s in (1.0, -1.0):
-        centres = p + s * radius * nrm
-        err = max(float(np.max(np.abs(backend.distance_to_surface(nat, centres) - radius))) for nat in natives)
+        centres = p + s * r[:, None] * nrm
+        err = max(float(np.max(np.abs(backend.distance_to_surface(nat, centres) - r))) for nat in natives)
         best = min(best, err)
     return best, int(p.shape[0])
 
@@ -68,17 +71,24 @@ def job_blend(job: dict, ctx: JobContext) -> JobResult:
     if not isinstance(surfaces, list) or len(surfaces) != 2:
         raise BadInputError("the job needs 'surfaces': a list of two quadrics")
     quadrics = tuple(quadric_from_dict(s) for s in surfaces)
+    law = None
     if isinstance(job.get("radius"), dict):
-        raise UnsupportedError("a variable radius law in the 'blend' job is not supported yet; give a number")
-    radius = number_field(job, "radius", positive=True)
+        from kernel.nurbs import NurbsCurve
+        from kernel.variable_blend import normalised_law
+
+        law = normalised_law(NurbsCurve.from_dict(job["radius"]))
+        radius = law
+    else:
+        radius = number_field(job, "radius", positive=True)
     tolerance = number_field(job, "tolerance", 1e-6, positive=True)
     near = job.get("near")
+    start = job.get("radius_law_start")
     blend = rolling_ball_blend(quadrics, radius, _ball_side(job), bounds=_bounds(job), near=near,
-                               tolerance=tolerance)
+                               tolerance=tolerance, law_start=start)
     records, shapes = [], []
     occ_max, occ_samples = 0.0, 0
     for face in blend.faces:
-        err, ns = occ_envelope_error(face, quadrics, radius, ctx.backend)
+        err, ns = occ_envelope_error(face, quadrics, radius if law is None else law, ctx.backend)
         occ_max, occ_samples = max(occ_max, err), occ_samples + ns
         extra = {"across": face.across, "closed": face.closed, "envelope_error_occ": err}
         if face.analytic is not None:

@@ -8,8 +8,9 @@ parameter as the 3D curve (OCC's SameParameter).  :func:`pcurve_on_quadric` give
 * on the other quadrics (angles in the parametrisation) by interpolation: the exact parameters of
   curve points (``Quadric.closest_point``, periodic parameters unwrapped so the pcurve is continuous
   across the seam) are fitted by a quintic B-spline (least squares, 12 points per span) on the curve's own knot spans, each span
-  halved until ``|S(pcurve(t)) - C(t)|`` is within ``tolerance`` at 16 points per span (a measured
-  deviation, returned, not a proof).
+  halved until ``|S(pcurve(t)) - C(t)|`` is within ``tolerance`` (relative to the curve's size, and
+  never below four times the curve's own distance from the surface, which bounds what any pcurve can
+  reach) at 16 points per span (a measured deviation, returned, not a proof).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ __all__ = ["pcurve_on_quadric", "PCURVE_TOLERANCE"]
 
 PCURVE_TOLERANCE = 1e-10
 _DEGREE = 5
-_MAX_REFINEMENTS = 10
+_MAX_REFINEMENTS = 7
 
 
 def _interpolating_spline(t: np.ndarray, values: np.ndarray, knots: np.ndarray, breaks: np.ndarray) -> NurbsCurve:
@@ -79,7 +80,8 @@ def pcurve_on_quadric(curve: NurbsCurve, quadric: Quadric, tolerance: float = PC
             uv[:, j] = np.unwrap(uv[:, j])
         pc = _interpolating_spline(t_fit, uv, knots, breaks)
         dev = float(np.max(np.linalg.norm(quadric.point(*pc.evaluate(t_check).T) - pts, axis=1)))
-        if dev <= tolerance * scale:
+        # a fitted 3D curve lies only within `off` of the surface, so S(pcurve) cannot come closer to it
+        if dev <= max(tolerance * scale, 4.0 * off):
             return pc, dev
         knots = np.sort(np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1])]))
         t_check = np.concatenate([np.linspace(knots[i], knots[i + 1], 17)[:-1] for i in range(len(knots) - 1)] + [[b]])

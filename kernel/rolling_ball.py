@@ -911,17 +911,22 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
 
 def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Sequence[int] = (1, 1), *,
                        bounds: Any = None, near: Any = None, tolerance: float = DEFAULT_TOLERANCE,
-                       measure_samples: int = 48, with_max_radius: bool = True) -> RollingBallBlend:
+                       measure_samples: int = 48, with_max_radius: bool = True,
+                       law_start: Any = None) -> RollingBallBlend:
     """The rolling-ball blend of constant ``radius`` between two quadrics (module docstring).
 
     Returns the blend faces (exact tori or cylinders where the configuration allows, else fitted
     rational B-splines), its :class:`Certificate` (exact: bound 0, measured = the envelope error of
     the NURBS faces at samples) and the largest feasible radius (:func:`max_radius`; skipped, None,
-    with ``with_max_radius=False``).  Errors: :class:`BadInputError`
+    with ``with_max_radius=False``).  ``radius`` may be a scalar NURBS law over the normalised length of
+    the surfaces' intersection edge (:mod:`kernel.variable_blend`; ``law_start``: a point near which
+    the law starts); such blends are fitted and certified, and report no radius limit.  Errors: :class:`BadInputError`
     (bad numbers, same surface, tangent surfaces), :class:`NoContactError` (the offsets do not meet
     in the bounds, for no radius), :class:`RadiusTooLargeError` with ``limit`` (a smaller radius
     works), :class:`ToleranceUnreachableError` (general case).
     """
+    if isinstance(radius, NurbsCurve):
+        return _variable_blend(quadrics, radius, ball_side, bounds, near, law_start, tolerance)
     (q0, q1), radius, sides, tolerance = _check_inputs(quadrics, radius, ball_side, tolerance)
     box = _check_bounds(bounds)
     config = classify(q0, q1, radius, sides)
@@ -1004,6 +1009,25 @@ def _distance_to_spine(sp: Any, p: np.ndarray) -> float:
     if sp.kind == "line":
         return perp
     return math.hypot(along, perp - sp.rho)
+
+
+def _variable_blend(quadrics, law, ball_side, bounds, near, law_start, tolerance) -> RollingBallBlend:
+    """A variable-radius blend (kernel.variable_blend) as a RollingBallBlend."""
+    from .variable_blend import variable_rolling_ball_blend
+
+    (q0, q1), _, sides, tolerance = _check_inputs(quadrics, 1.0, ball_side, tolerance)
+    box = _check_bounds(bounds)
+    if box is None:
+        raise BadInputError("a variable-radius blend needs 'bounds' (its edge is traced inside them)")
+    if near is not None:
+        near = np.asarray(near, dtype=float).reshape(3)
+    pairs = variable_rolling_ball_blend((q0, q1), law, sides, bounds=box, near=near, law_start=law_start,
+                                        tolerance=tolerance)
+    certs = [c for _, c in pairs]
+    cert = Certificate(tolerance, max(c.bound for c in certs), max(c.measured for c in certs),
+                       sum(c.samples for c in certs), certs[0].method).require()
+    return RollingBallBlend(tuple(f for f, _ in pairs), cert, "variable radius", float("nan"), sides, None,
+                            {"law_domain": [0.0, 1.0]})
 
 
 def _general_blend(quadrics, radius, sides, box, near, tolerance) -> RollingBallBlend:

@@ -78,7 +78,8 @@ def test_blend_job_radius_too_large_exits_2_with_limit(tmp_path):
     (_job([PLATE], 1.0), "bad_input"),
     (_job([PLATE, {"type": "plane", "origin": [0, 0, 4], "normal": [0, 0, 1]}], 1.0), "no_contact"),
     (_job([PLATE, BOSS], 1.0, (1, 2)), "bad_input"),
-    (_job([PLATE, BOSS], {"degree": 1, "knots": [0, 1], "mults": [2, 2], "poles": [1, 2]}), "unsupported"),
+    # a closed edge (the boss circle) needs a law that ends where it starts
+    (_job([PLATE, BOSS], {"degree": 1, "knots": [0, 1], "mults": [2, 2], "poles": [1, 2]}), "bad_input"),
 ])
 def test_blend_job_bad_input(tmp_path, job, kind):
     proc, report, _ = run_cli(tmp_path, job)
@@ -95,3 +96,28 @@ def test_blend_job_does_not_modify_the_job_file(tmp_path):
     (face,) = report["faces"]
     torus = quadric_from_dict(face["analytic"])
     assert torus.major_radius == pytest.approx(math.sqrt(27.0), rel=1e-12)
+
+
+def test_blend_job_variable_radius_box_edge(tmp_path):
+    """The box edge with a radius growing linearly from 1 to 3 along it (OCC's variable fillet case):
+    ball centres (r, r, z) with r = 1 + 2 z / 10; the report's certificate and OCC's measurement."""
+    a = {"type": "plane", "origin": [0, 0, 0], "normal": [-1, 0, 0]}
+    b = {"type": "plane", "origin": [0, 0, 0], "normal": [0, -1, 0]}
+    law = {"degree": 1, "knots": [0, 1], "mults": [2, 2], "poles": [1.0, 3.0], "weights": None, "periodic": False}
+    job = _job([a, b], law, (-1, -1), bounds={"min": [-1, -1, 0], "max": [11, 11, 10]}, radius_law_start=[0, 0, 0])
+    proc, report, out = run_cli(tmp_path, job)
+    assert proc.returncode == 0, json.dumps(report)
+    (face,) = report["faces"]
+    assert face["surface"] == "approximated" and not face["exact"]
+    cert = report["certificate"]
+    assert cert["measured"] <= cert["bound"] <= 1e-6 and "estimate" in cert["method"]
+    assert report["envelope_error_occ"]["max"] <= 1e-6
+    ocp = get_backend("ocp")
+    shape = ocp.read_step(str(out))
+    nurbs = ocp.face_info(ocp.faces(shape)[0])["nurbs"]
+    (u0, u1), (v0, v1) = nurbs.domain
+    uu, vv = np.meshgrid(np.linspace(u0, u1, 41), np.linspace(v0, v1, 9), indexing="ij")
+    p = nurbs.evaluate(uu, vv)
+    r = 1.0 + 2.0 * uu  # the law over the normalised edge length, z = 10 u
+    centre = np.stack([r, r, 10.0 * uu], axis=-1)
+    assert np.max(np.abs(np.linalg.norm(p - centre, axis=-1) - r)) <= 1e-6
