@@ -36,14 +36,29 @@ from kernel.erbs_to_nurbs import erbs_to_nurbs  # noqa: E402
 TOLERANCES = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 
 NOTES = """Notes.
-- Where we fall short: far more poles than OCC's fits at every tolerance, and far slower than the goal
-  (10 x 10 at 1e-8 in under 0.5 s). OCC's fits need fewer poles but do not meet the tolerance from 1e-5 on
-  (their deviation column), and they prove nothing; ours meet it with a proven bound.
-- Why ours is large: the result keeps the ERBS's parametrisation and C^S Hermite data at all 10 x 10
-  knots, and every breakpoint of the ERB surrogate p becomes a knot of multiplicity degree - m in every
-  ERBS interval (m = 2..4); surfaces use one surrogate for the worst cell. A maximally smooth (C^(n-1))
-  surrogate, per-cell surrogates, and a direct per-interval fit with derivative enclosures are the next
-  steps. Most of the time is the least-squares merge in kernel.bspline.merge_bezier_patches."""
+- Changes since the last table (issue 4 follow-up): the B-spline poles are assembled directly from the
+  Bezier pieces (kernel.bspline: with multiplicity degree - c most poles are Bezier points, the others
+  blossoms of one piece; verified against the pieces, least squares only as a fallback), all Bezier
+  patches are built at once as matrix products, and the measured deviation is evaluated separably on
+  the sample grids; surrogates are chosen per u interval and per v interval (rows and columns of cells:
+  a tensor B-spline shares its knots along whole knot lines), the budget split between the directions
+  cell by cell; the tolerance on B is rounded to powers of 2^(1/4) instead of 2; each surrogate is chosen
+  for the fewest poles it adds to the conversion (Hermite pieces, or a C^(n-1) spline where that wins).
+- Before (last table, same ERBS): 5625 / 47961 / 47961 / 189225 / 294849 / 423801 / 799236 poles and
+  4.1 / 28 / 28 / 57 / 80 / 95 / 158 s for 1e-4 .. 1e-10. The bounds stay proven (the tests check
+  measured <= bound <= tolerance against OCC and the quadrature ERB).
+- Where we fall short: still 10-100x more poles than OCC's fits (which miss the tolerance from 1e-5 on
+  and prove nothing), and 10 x 10 at 1e-8 takes ~2.5 s here against the 0.5 s goal (2 cores shared
+  with other jobs; 1.7 s when its surrogates are already cached): the surrogates are computed on demand
+  (~1-1.5 s when the cache is cold), importing scipy ~0.5 s once, the measured deviation on ~4 M samples
+  ~0.8 s; building and merging the patches ~0.8 s.
+- Why ours is large: the result keeps the ERBS's parametrisation and C^2 Hermite data at all knots, every
+  breakpoint of an interval's surrogate adds d + n - k poles (d = 3, surrogate degree n = 5..8, C^k at
+  its breakpoints), and every row of the tensor carries all the u breakpoints. Maximally smooth (C^(n-1))
+  surrogates would add only d + 1 per breakpoint, but on the ERB they need ~3.5x the pieces of C^3 septic
+  Hermite pieces at the same error (measured), so they win only at loose tolerances. The remaining lever
+  is the issue's alternative: a direct per-interval fit with a bound from enclosures of the ERBS's
+  derivatives; and shipping precomputed surrogates for the default ERB would remove most of the time."""
 
 
 def analytic(u, v, order):

@@ -11,10 +11,18 @@ Knot conventions are OCC's (see ``kernel.nurbs``).  Non-periodic splines whose e
 below degree + 1 (OCC allows them; their domain is ``flat[p] .. flat[n_poles]``) are clamped first by
 the functions that need it.
 
-Knot removal (merging Bezier pieces, and the last step of degree elevation) is done as a least-squares
-solve of "Bezier extraction of the unknown poles = the given pieces" (``_line_from_pieces``), followed
-by a check that the result gives the pieces back; the textbook division formulas (P&T A5.8) and
-blossoming each pole from one piece lose up to 7 digits at degree 20-25, the least-squares form does not.
+Knot removal (merging Bezier pieces, and the last step of degree elevation).  Merging assembles the
+poles directly (``_line_from_pieces_direct``): every pole is the blossom of one piece at the pole's knot
+window (PBP 5.3), taken from the piece whose span needs the least extrapolation; with interior
+multiplicity p - c most poles are Bezier points themselves (window inside one span's end knots, no
+arithmetic at all), and only c - 1 poles per joint of continuity c >= 2 are blossomed, from one side, with
+at most about c/2 arguments outside the piece's span.  The result is verified (the Bezier extraction of
+the assembled spline must give the pieces back); if it does not (high degree and continuity, where one
+piece is far from a pole's window), the least-squares solve of "Bezier extraction of the unknown poles =
+the given pieces" (``_line_from_pieces``) is used instead and verified the same way.  Degree elevation
+uses the least-squares form: the textbook division formulas (P&T A5.8) and blossoming each pole from one
+piece lose up to 7 digits at degree 20-25 when the windows are far from the piece, the least-squares form
+does not.
 
 Sources: Piegl & Tiller, *The NURBS Book* (P&T): A5.1 (knot insertion), A5.6 (decomposition into
 Bezier pieces), 5.4 (knot removal), 5.5 (degree elevation via Bezier pieces); Prautzsch-Boehm-Paluszny
@@ -464,6 +472,83 @@ def _line_from_pieces(breaks: np.ndarray, pieces: np.ndarray, mults: np.ndarray,
     return _Line(p, breaks, mults, periodic, poles.reshape((n,) + pieces.shape[2:]))
 
 
+def _line_from_pieces_direct(breaks: np.ndarray, pieces: np.ndarray, mults: np.ndarray, periodic: bool) -> _Line:
+    """The spline with knots ``breaks``/``mults`` whose Bezier pieces are ``pieces`` (n_pieces, p + 1, ...),
+    assembled directly, without a solve (exact when the pieces join with the continuity the multiplicities
+    allow; callers verify).
+
+    PBP 5.3: pole k of a spline is the blossom ``s[t_(k+1) .. t_(k+p)]`` of its polynomial piece on *any*
+    span in the support [t_k, t_(k+p+1)] of N_k.  For every pole the span is chosen whose Bezier form needs
+    the least extrapolation: with the window's knots in the span's local parameter x, a de Casteljau step
+    with argument x amplifies rounding by max(1, |2x - 1|); the product over the window is minimised.  A
+    window made of the span's own end knots (x in {0, 1} only) is the Bezier point b_r, r = number of ones,
+    taken as it is.  Periodic splines use the pieces extended by one period on each side (flat knots of
+    ``kernel.nurbs.flat_knots``, poles cyclic).
+    """
+    p = pieces.shape[1] - 1
+    trail = pieces.shape[2:]
+    flat = flat_knots(breaks, mults, p, periodic)
+    if periodic:
+        n = int(mults[:-1].sum())
+        period = breaks[-1] - breaks[0]
+        ext_breaks = np.concatenate([breaks[:-1] - period, breaks, breaks[1:] + period])  # seam exact
+        ext_pieces = np.concatenate([pieces, pieces, pieces])
+        n_ext = n + p
+    else:
+        n = int(mults.sum()) - p - 1
+        ext_breaks, ext_pieces, n_ext = breaks, pieces, n
+    n_spans = ext_breaks.size - 1
+    eps = 1e-12 * (breaks[-1] - breaks[0])
+    k = np.arange(n_ext)
+    windows = flat[k[:, None] + 1 + np.arange(p)]  # (n_ext, p)
+    lo, hi = flat[k], flat[k + p + 1]
+    s0 = np.searchsorted(ext_breaks, lo, side="right") - 2
+    cand = s0[:, None] + np.arange(p + 3)  # (n_ext, p + 3) spans around the support
+    valid = (cand >= 0) & (cand < n_spans)
+    cc = np.clip(cand, 0, n_spans - 1)
+    a, b = ext_breaks[cc], ext_breaks[cc + 1]
+    valid &= (a >= lo[:, None] - eps) & (b <= hi[:, None] + eps)
+    x = (windows[:, None, :] - a[..., None]) / (b - a)[..., None]  # (n_ext, cand, p)
+    cost = np.log(np.maximum(1.0, np.abs(2.0 * x - 1.0))).sum(axis=-1)
+    cost = np.where(valid, cost, np.inf)
+    best = np.argmin(cost, axis=1)
+    best_cost = cost[k, best]
+    if periodic:  # ext poles j and j + n are one pole: keep the better window
+        pick = k[:n].copy()
+        j = np.arange(min(p, n))
+        pick[j[best_cost[j + n] < best_cost[j]]] += n
+    else:
+        pick = k
+    if not np.all(np.isfinite(best_cost[pick])):
+        raise RuntimeError("internal error: a pole has no span in its support")
+    span = cc[pick, best[pick]]
+    args = x[pick, best[pick]]  # (n, p)
+    pure = np.all((args == 0.0) | (args == 1.0), axis=1)
+    poles = np.empty((n,) + trail)
+    r = np.count_nonzero(args == 1.0, axis=1)
+    poles[pure] = ext_pieces[span[pure], r[pure]]
+    rest = np.flatnonzero(~pure)
+    if rest.size:
+        ctrl = ext_pieces[span[rest]]  # (m, p + 1, ...)
+        xs = args[rest].reshape((rest.size, p) + (1,) * (1 + len(trail)))
+        for step in range(p):
+            s = xs[:, step]
+            ctrl = (1.0 - s) * ctrl[:, :-1] + s * ctrl[:, 1:]
+        poles[rest] = ctrl[:, 0]
+    return _Line(p, breaks, mults, periodic, poles)
+
+
+def _extraction_miss(line: _Line, pieces: np.ndarray) -> float:
+    """Largest |Bezier extraction of ``line`` - ``pieces``| (extraction matrices of ``_span_blocks``)."""
+    p = line.degree
+    first, blocks = _span_blocks(p, line.knots, line.mults, line.periodic)
+    n = line.ctrl.shape[0]
+    idx = (first[:, None] + np.arange(p + 1)) % n if line.periodic else first[:, None] + np.arange(p + 1)
+    ctrl = line.ctrl.reshape(n, -1)[idx]  # (spans, p + 1, D)
+    again = np.einsum("sij,sjd->sid", blocks, ctrl)
+    return float(np.max(np.abs(again - pieces.reshape(again.shape))))
+
+
 def _solve_global(first: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, n: int) -> np.ndarray:
     """Least-squares poles from all span blocks at once (columns cyclic for periodic splines)."""
     spans, size = blocks.shape[0], blocks.shape[1]
@@ -541,7 +626,7 @@ def _piece_array(ctrl: Any, name: str, ndim: int) -> np.ndarray:
 
 def _common_piece_degree(pieces: list[np.ndarray]) -> list[np.ndarray]:
     p = max(1, max(pc.shape[0] - 1 for pc in pieces))
-    return [bezier.elevate(pc, p - (pc.shape[0] - 1)) for pc in pieces]
+    return [pc if pc.shape[0] == p + 1 else bezier.elevate(pc, p - (pc.shape[0] - 1)) for pc in pieces]
 
 
 def _check_breakpoints(breakpoints: Any, count: int) -> np.ndarray:
@@ -593,9 +678,11 @@ def _merge_line(pieces: list[np.ndarray], breakpoints: Any, continuity: Any, per
     else:
         mults = np.array([p + 1] + inner + [p + 1])
     stack = np.stack(pieces)
-    line = _line_from_pieces(breaks, stack, mults, periodic)
-    _, again = _line_bezier_pieces(line)
-    miss = float(np.max(np.abs(again - stack)))
+    line = _line_from_pieces_direct(breaks, stack, mults, periodic)
+    miss = _extraction_miss(line, stack)
+    if miss > tol:  # far windows at high degree and continuity: the least-squares form
+        line = _line_from_pieces(breaks, stack, mults, periodic)
+        miss = _extraction_miss(line, stack)
     if miss > tol:
         raise ValueError(f"the merged spline reproduces the pieces only to {miss:.3g}, above {rtol:g} x the pole "
                          f"scale {scale:.3g}: the pieces are not smooth enough for the requested continuity")
@@ -628,29 +715,44 @@ def merge_bezier_pieces(pieces: Sequence[Any], breakpoints: Sequence[float], con
     return _line_curve(line, rational)
 
 
-def merge_bezier_patches(patches: Sequence[Sequence[Any]], breakpoints_u: Sequence[float],
+def merge_bezier_patches(patches: Sequence[Sequence[Any]] | np.ndarray, breakpoints_u: Sequence[float],
                          breakpoints_v: Sequence[float], continuity_u: int | Sequence[int],
                          continuity_v: int | Sequence[int], rational: bool = False,
                          periodic: tuple[bool, bool] = (False, False), rtol: float = MERGE_RTOL) -> NurbsSurface:
     """Join a grid of Bezier patches ``patches[i][j]`` (u span i, v span j) into one B-spline surface.
 
     Each patch has shape (du_ij + 1, dv_ij + 1, dim), homogeneous if ``rational``; all are elevated to the
-    highest bidegree.  First every row of patches is merged in v (the patch columns, as curves of poles),
-    then the rows are merged in u, each with the checks of ``merge_bezier_pieces``.
+    highest bidegree.  ``patches`` may also be one array (n_u spans, n_v spans, du + 1, dv + 1, dim).
+    First all rows of patches are merged in v at once (one curve whose "points" are the Bezier columns in
+    u of every row), then the result is merged in u, each with the checks of ``merge_bezier_pieces``
+    (the continuity check and the verification use the pole scale of the whole grid).
     """
-    grid = [[_piece_array(pc, f"patch ({i}, {j})", 3) for j, pc in enumerate(row)]
-            for i, row in enumerate(patches)]
-    if not grid or any(len(row) != len(grid[0]) for row in grid) or not grid[0]:
-        raise ValueError("patches must be a non-empty rectangular grid (a list of equally long rows)")
-    du = max(1, max(pc.shape[0] - 1 for row in grid for pc in row))
-    dv = max(1, max(pc.shape[1] - 1 for row in grid for pc in row))
-    grid = [[bezier.elevate_patch(pc, du - pc.shape[0] + 1, dv - pc.shape[1] + 1) for pc in row] for row in grid]
-    rows = [_merge_line([pc.swapaxes(0, 1) for pc in row], breakpoints_v, continuity_v, periodic[1], rtol)
-            for row in grid]
-    vline = rows[0]
-    merged = _merge_line([r.ctrl.swapaxes(0, 1) for r in rows], breakpoints_u, continuity_u, periodic[0], rtol)
-    poles, weights = _split_homogeneous(merged.ctrl, rational)
-    return NurbsSurface((du, dv), merged.knots, merged.mults, vline.knots, vline.mults, poles, weights,
+    if isinstance(patches, np.ndarray) and patches.ndim == 5:
+        stack = _piece_array(patches, "patches", 5)
+    else:
+        grid = [[_piece_array(pc, f"patch ({i}, {j})", 3) for j, pc in enumerate(row)]
+                for i, row in enumerate(patches)]
+        if not grid or any(len(row) != len(grid[0]) for row in grid) or not grid[0]:
+            raise ValueError("patches must be a non-empty rectangular grid (a list of equally long rows)")
+        du = max(1, max(pc.shape[0] - 1 for row in grid for pc in row))
+        dv = max(1, max(pc.shape[1] - 1 for row in grid for pc in row))
+        if len({pc.shape[2:] for row in grid for pc in row}) != 1:
+            raise ValueError("the patches must all have the same dimension")
+        stack = np.stack([np.stack([pc if pc.shape[:2] == (du + 1, dv + 1) else
+                                    bezier.elevate_patch(pc, du - pc.shape[0] + 1, dv - pc.shape[1] + 1)
+                                    for pc in row]) for row in grid])
+    nsu, nsv, du1, dv1 = stack.shape[:4]
+    trail = stack.shape[4:]
+    # v: pieces (nsv, dv + 1, nsu * (du + 1) * dim)
+    vpieces = stack.reshape(nsu, nsv, du1, dv1, -1).transpose(1, 3, 0, 2, 4).reshape(nsv, dv1, -1)
+    vline = _merge_line(list(vpieces), breakpoints_v, continuity_v, periodic[1], rtol)
+    nv = vline.ctrl.shape[0]
+    # u: pieces (nsu, du + 1, nv * dim)
+    upieces = vline.ctrl.reshape(nv, nsu, du1, -1).transpose(1, 2, 0, 3).reshape(nsu, du1, -1)
+    merged = _merge_line(list(upieces), breakpoints_u, continuity_u, periodic[0], rtol)
+    ctrl = merged.ctrl.reshape((merged.ctrl.shape[0], nv) + trail)
+    poles, weights = _split_homogeneous(ctrl, rational)
+    return NurbsSurface((du1 - 1, dv1 - 1), merged.knots, merged.mults, vline.knots, vline.mults, poles, weights,
                         (merged.periodic, vline.periodic))
 
 

@@ -38,6 +38,18 @@ Two ways of choosing the interior data (``method`` says which was used):
    (near-minimax; banded normal equations) on the same kind of equidistributed breakpoints, trying
    fewer pieces than (1) needs (typically 10-25 % fewer).
 
+Third construction, for conversions (``local_degree`` given): ``C^(n-1) spline``, a maximally smooth spline
+of degree n = max_degree on equidistributed simple knots, poles 0..S exactly 0 and the last S + 1 exactly 1,
+the others fitted by Lawson-weighted least squares (tied P_(M-1-i) = 1 - P_i for symmetric sets, whose
+right half is then set to the exact mirror), written as Bernstein pieces (``kernel.bspline.bezier_pieces``)
+and bounded like the others.  In a conversion of local degree d each breakpoint of a C^k surrogate of
+degree n costs d + n - k poles per ERBS interval (``conversion_poles``), d + 1 for the spline; but on the
+ERB the spline needs ~3.5x the pieces of the C^3 septic Hermite pieces at the same error (the ERB's high
+derivatives vary too fast near the ends and the middle for one smooth spline space: measured, e.g.
+4e-7 with 40 uniform C^7 octic pieces against 2.4e-7 with 8 Hermite septic ones), so it only wins when
+the Hermite surrogate has a few pieces (<= ``SPLINE_MAX_HERMITE_PIECES``, where it is tried); with
+``local_degree`` the candidate with the fewest conversion poles is returned.
+
 Candidates: odd degrees ``n = 2m + 1 <= max_degree`` with ``m >= S`` and m within the derivative order
 the B-function provides (7 default ERB, 3 otherwise; m <= 4 for max_degree 9).  ``flat_order`` S
 defaults to ``min(2, (max_degree - 1) // 2)``: C^2 at the ERBS knots (curvature continuous, the usual
@@ -98,7 +110,7 @@ import numpy as np
 from .bfunctions import BFunction, ERBFunction
 from .errors import ToleranceUnreachableError
 
-__all__ = ["Surrogate", "erb_surrogate", "MAX_PIECES", "EVAL_MARGIN", "CERT_FLOOR"]
+__all__ = ["Surrogate", "erb_surrogate", "conversion_poles", "MAX_PIECES", "EVAL_MARGIN", "CERT_FLOOR"]
 
 #: piece budget of the surrogate on [0, 1]
 MAX_PIECES = 64
@@ -518,6 +530,156 @@ def _partition(B, m: int, target: float, end: float, budget: int):
 
 
 # --------------------------------------------------------------------------------------------------
+# maximally smooth splines (C^(n-1), one knot per breakpoint)
+# --------------------------------------------------------------------------------------------------
+
+SPLINE_MAX_HERMITE_PIECES = 4
+"""``local_degree`` searches C^(n-1) splines only when the Hermite surrogate has at most this many pieces,
+and with at most this many (half-)pieces: beyond, a spline cannot add fewer poles than the Hermite pieces
+(each spline breakpoint costs d + 1 poles, and it needs more pieces than 4 Hermite ones)."""
+METHOD_SPLINE = ("C^(n-1) spline (Lawson near-minimax least squares on the B-spline poles); bound: "
+                 "monotone/taylor2 + B''' enclosure")
+_SF = 2  # fit samples per piece and degree
+
+
+def _spline_fit(B, br: np.ndarray, n: int, S: int, symmetric: bool, iters: int = 12):
+    """Degree-n spline on the breakpoints br (simple interior knots: C^(n-1)), poles 0..S exactly 0 and the
+    last S + 1 exactly 1 (p(0) = 0, p(1) = 1, flat to order S), the others fitted to B by Lawson-weighted
+    least squares; for symmetric B (br symmetric) the poles are tied, P_(M-1-i) = 1 - P_i.  Returns the
+    Bezier coefficients (N, n + 1) (``kernel.bspline.bezier_pieces``; end coefficients set exactly, and for
+    symmetric B the right half set to the exact mirror 1 - reversed(left)) and the sampled error per piece.
+    """
+    from scipy.interpolate import BSpline
+
+    from .bezier import bernstein_basis
+    from .bspline import bezier_pieces
+    from .nurbs import NurbsCurve
+
+    N = len(br) - 1
+    M = N + n
+    t = np.concatenate([np.zeros(n + 1), br[1:-1], np.ones(n + 1)])
+    h = np.diff(br)
+    k = _SF * (n + 1)
+    u = (1.0 - np.cos(np.pi * np.arange(k + 1) / k)) / 2.0
+    x = np.clip((br[:-1, None] + h[:, None] * u[None, :]).ravel(), 0.0, 1.0)
+    A = BSpline.design_matrix(x, t, n).toarray()
+    y = B(x)
+    P = np.zeros(M)
+    P[M - S - 1:] = 1.0
+    fixed = np.zeros(M, dtype=bool)
+    fixed[:S + 1] = True
+    fixed[M - S - 1:] = True
+    if symmetric:
+        if M % 2 == 1 and not fixed[(M - 1) // 2]:
+            P[(M - 1) // 2] = 0.5
+            fixed[(M - 1) // 2] = True
+        free = [i for i in range(M) if not fixed[i] and i < M - 1 - i]
+        mirror = [M - 1 - i for i in free]
+        cols = A[:, free] - A[:, mirror]
+        rhs = y - A @ P - A[:, mirror].sum(axis=1)
+    else:
+        free = [i for i in range(M) if not fixed[i]]
+        mirror = []
+        cols = A[:, free]
+        rhs = y - A @ P
+    if free:
+        w = np.ones(x.size)
+        for _ in range(iters):
+            sw = np.sqrt(w)
+            sol = _lstsq(cols * sw[:, None], rhs * sw)
+            r = np.abs(cols @ sol - rhs)
+            w = w * np.maximum(r, 1e-3 * r.max() + 1e-300)
+            w /= w.sum()
+        P[free] = sol
+        if symmetric:
+            P[mirror] = 1.0 - sol
+    pieces = bezier_pieces(NurbsCurve(n, br, [n + 1] + [1] * (N - 1) + [n + 1], P[:, None]))
+    C = np.array([c[:, 0] for _, c in pieces])
+    C[0, : S + 1] = 0.0
+    C[-1, -(S + 1):] = 1.0
+    if symmetric:
+        C[N - N // 2:] = 1.0 - C[: N // 2][::-1, ::-1]
+    Bc = np.asarray(bernstein_basis(n, _UC))
+    tc = br[:-1, None] + h[:, None] * _UC[None, :]
+    err = np.max(np.abs(B(tc.ravel()).reshape(tc.shape) - C @ Bc.T), axis=1)
+    return C, err
+
+
+def _spline_partition(B, n: int, S: int, target: float, symmetric: bool, budget: int):
+    """Fewest pieces (equidistributed breakpoints, as ``_partition``) whose C^(n-1) spline fit has sampled
+    error <= target: (breakpoints on [0, 1], coefficients, error per piece) or None.  For symmetric B the
+    breakpoints of [0, 1/2] are chosen and mirrored (1/2 is a breakpoint)."""
+    end = 0.5 if symmetric else 1.0
+
+    def make(half):
+        br = np.concatenate([half, (1.0 - half[::-1])[1:]]) if symmetric else half
+        C, err = _spline_fit(B, br, n, S, symmetric)
+        return half, br, C, err
+
+    def left_err(got):
+        return got[3][: len(got[0]) - 1]
+
+    got = make(_round_breaks(np.linspace(0.0, end, 5), end))
+    for _ in range(6):
+        half, err = got[0], left_err(got)
+        R = float(np.sum(np.maximum(err, 1e-300) ** (1.0 / (n + 1))))
+        N = min(budget, max(1, int(math.ceil(R / target ** (1.0 / (n + 1))))))
+        nb = _equidistribute(half, err, n, N, end)
+        if len(nb) == len(half) and np.array_equal(nb, half):
+            break
+        got = make(nb)
+    tries = 0
+    while got[3].max() > target:
+        N = len(got[0])  # one more piece
+        if N > budget or tries >= 30:
+            return None
+        got = make(_equidistribute(got[0], left_err(got), n, N, end))
+        tries += 1
+    while len(got[0]) - 1 > 1:
+        N = len(got[0]) - 2
+        cand = make(_equidistribute(got[0], left_err(got), n, N, end))
+        if cand[3].max() > target:
+            break
+        got = cand
+    return got[1], got[2], got[3]
+
+
+def _spline_candidate(B, n: int, S: int, tol: float, symmetric: bool, budget: int):
+    """A proven C^(n-1) spline surrogate of degree n (or None within the budget): the sampled target is
+    lowered until the proven bound meets the tolerance, as for the Hermite pieces."""
+    target = 0.97 * tol
+    for _ in range(5):
+        got = _spline_partition(B, n, S, target, symmetric, budget)
+        if got is None:
+            return None
+        br, C, _err = got
+        N = len(br) - 1
+        if symmetric:
+            bnd = _proven_bound(B, br[: N // 2 + 1], C[: N // 2], tol)
+        else:
+            bnd = _proven_bound(B, br, C, tol)
+        if bnd <= tol:
+            pieces = [np.array(c) for c in C]
+            for pc in pieces:
+                pc.setflags(write=False)
+            br = np.array(br)
+            br.setflags(write=False)
+            return Surrogate(breakpoints=br, pieces=pieces, degree=n, continuity=n - 1, flat_order=S,
+                             bound=float(bnd), tolerance=float(tol), method=METHOD_SPLINE,
+                             symmetric=symmetric, params=tuple(B.params))
+        target = target * min(0.7, 0.9 * tol / bnd)
+    return None
+
+
+def conversion_poles(s: "Surrogate", local_degree: int) -> int:
+    """Poles the surrogate adds per ERBS knot interval to a conversion with local degree d: degree
+    d + n, multiplicity d + n - k at each of its N - 1 breakpoints (C^k) and d + n - S at the ERBS knot."""
+    d, n = int(local_degree), s.degree
+    k = min(s.continuity, n)
+    return (s.n_pieces - 1) * (d + n - k) + (d + n - s.flat_order)
+
+
+# --------------------------------------------------------------------------------------------------
 # public entry point
 # --------------------------------------------------------------------------------------------------
 
@@ -589,8 +751,12 @@ def _single_piece(B, n: int, S: int, symmetric: bool, iters: int = 20) -> np.nda
 
 
 def erb_surrogate(bfunction: BFunction, tolerance: float, max_degree: int = 9,
-                  flat_order: int | None = None) -> Surrogate:
+                  flat_order: int | None = None, local_degree: int | None = None) -> Surrogate:
     """A piecewise polynomial p with a proven ``sup_[0,1] |B - p| <= bound <= tolerance`` (module doc).
+
+    ``local_degree`` d (the conversion's local degree): also try maximally smooth C^(n-1) splines of the
+    highest degrees and return the candidate with the fewest poles per ERBS knot interval in the
+    conversion (``conversion_poles``); without it, the fewest pieces x degree (Hermite pieces only).
 
     Raises ``ValueError`` for a non-positive / NaN tolerance or impossible degree / flat order, and
     :class:`ToleranceUnreachableError` (``limit`` = best proven bound) when ``max_degree`` and the budget
@@ -620,9 +786,29 @@ def erb_surrogate(bfunction: BFunction, tolerance: float, max_degree: int = 9,
     B = bfunction
     if B.method != "table":
         B = ERBFunction(*B.params)
-    key = (tuple(B.params), tol, max_degree, S)
+    if local_degree is not None:
+        if isinstance(local_degree, bool) or int(local_degree) != local_degree or local_degree < 0:
+            raise ValueError(f"local_degree must be a non-negative integer, got {local_degree!r}")
+        local_degree = int(local_degree)
+    key = (tuple(B.params), tol, max_degree, S, local_degree)
     if key in _CACHE:
         return _CACHE[key]
+    if local_degree is not None:
+        base = erb_surrogate(B, tol, max_degree, S)
+        best = base
+        if 1 < base.n_pieces <= SPLINE_MAX_HERMITE_PIECES and max_degree >= 2 * S + 1:
+            # C^(n-1) splines need ~3.5x the pieces of C^3 septic Hermite pieces on the ERB (its high
+            # derivatives vary too fast for one polynomial space across many pieces): they win only
+            # where the Hermite surrogate has a few pieces, with the highest degree
+            symmetric = bool(B.symmetric)
+            budget = MAX_PIECES // 2 if symmetric else MAX_PIECES
+            for n in (max_degree,):
+                cand = _spline_candidate(B, n, S, tol, symmetric, min(budget, SPLINE_MAX_HERMITE_PIECES))
+                if cand is not None and ((conversion_poles(cand, local_degree), cand.n_pieces)
+                                         < (conversion_poles(best, local_degree), best.n_pieces)):
+                    best = cand
+        _CACHE[key] = best
+        return best
 
     if tol < CERT_FLOOR:
         # below the rounding floor of the certificate (bounds carry EVAL_MARGIN = 2e-14): report the

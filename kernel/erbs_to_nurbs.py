@@ -53,14 +53,28 @@ eps = sup |B - p|):
   the sups of |dU|, |dV|, |dUV| over the cell bounded from Bernstein coefficients (common denominator the
   product of the four patch weights).  A direction with an exact B-function has eps = 0.
 * the tolerance on B is ``tolerance_B = (tolerance - margin) / sensitivity`` with sensitivity =
-  max over intervals of sup|R - L| (surfaces: max over cells of the eps-coefficients above), rounded down
-  to a power of two; margin = ``ROUNDING_RTOL`` x pole scale covers floating-point construction.
-  The certificate's bound is eps x sensitivity + margin with the surrogate's actual eps, so it scales with
-  the difference of neighbouring local patches (small for an ERBS that approximates a smooth surface).
-  The surrogate gets the degree budget ``max_degree`` minus the local degree (2d for rational local
-  curves); it chooses its own degree and piece count (fewest pieces x degree).
+  sup|R - L| of the knot interval (surfaces: see below), rounded down to a power of 2^(1/4); margin =
+  ``ROUNDING_RTOL`` x pole scale covers floating-point construction.  The certificate's bound is
+  eps x sensitivity + margin with the surrogates' actual eps, so it scales with the difference of
+  neighbouring local patches (small for an ERBS that approximates a smooth surface).  The surrogate gets
+  the degree budget ``max_degree`` minus the local degree (2d for rational local curves) and is chosen
+  for the fewest poles it adds next to that local degree (``kernel.erb_surrogate.conversion_poles``:
+  Hermite pieces, or a C^(n-1) spline where that has fewer).
 
-  Curves get one surrogate per knot interval (for that interval's sup|R - L|); surfaces one per direction.
+  Curves get one surrogate per knot interval (for that interval's sup|R - L|).  Surfaces get one per u
+  interval and one per v interval (a tensor B-spline has common knots along whole knot lines, so rows
+  and columns of cells are the finest choice): eps_u[i] from a share theta of the budget over the row's
+  worst cell, eps_v[j] from what the u part leaves in each cell of the column; or one surrogate per
+  direction for the worst cell; the choice with fewer poles is taken (``_surface_blends``).  Either way
+  every cell's eps_u (|dU| + |dUV|) + eps_v (|dV| + (1 + eps_u) |dUV|) is within the budget, and the
+  bound is the maximum of it over the cells with each cell's own eps_u, eps_v.
+
+  Assembly: surfaces with polynomial cells and blends build all Bezier patches at once
+  (``_polynomial_grid``: restriction, Bernstein product and elevation are matrices on the coefficients);
+  the pieces are joined by ``kernel.bspline.merge_bezier_pieces``/``merge_bezier_patches`` (poles
+  assembled directly from the pieces, verified).  The measured deviation of surfaces is evaluated on the
+  sample grids separably (``_erbs_on_grid``: the four Bezier local patches of a cell and B on 1-D samples;
+  ``_nurbs_on_grid``: sparse basis matrices), the same values as the point-by-point evaluators.
 
 NURBS local curves with several spans are split at their knots (curves only; NURBS local patches and
 arcs raise ``UnsupportedError``).
@@ -70,7 +84,8 @@ of the result, the domain is the ERBS's) and a ``Certificate``: ``bound`` proven
 ``measured`` the largest |ERBS - NURBS| over SAMPLES_PER_SPAN (53) samples per NURBS span and direction
 (curves: every span; surfaces: a full grid per span on the exact paths, and on the approximate path the
 lines of the fine span grid in one direction against 53 per ERBS interval in the other), ERBS by its own
-evaluator, NURBS by ``kernel.nurbs``; ``require()`` is applied, so a missed tolerance raises
+evaluator (surfaces: its formula evaluated separably on the grid), NURBS by ``kernel.nurbs``; ``require()``
+is applied, so a missed tolerance raises
 ``ToleranceUnreachableError``.
 """
 
@@ -184,8 +199,10 @@ class _Blend:
         self.m = A0.size - 1
 
     @classmethod
-    def approximate(cls, bfunction: Any, tolerance_b: float, max_degree: int) -> "_Blend":
-        """The surrogate path: p from ``kernel.erb_surrogate`` with sup |B - p| <= tolerance_b."""
+    def approximate(cls, bfunction: Any, tolerance_b: float, max_degree: int,
+                    local_degree: int | None = None) -> "_Blend":
+        """The surrogate path: p from ``kernel.erb_surrogate`` with sup |B - p| <= tolerance_b, chosen for
+        the fewest poles next to local degree ``local_degree`` when it is given."""
         erb_surrogate = _surrogate_module()
         from .bfunctions import ERBFunction
         if not isinstance(bfunction, ERBFunction):
@@ -194,7 +211,7 @@ class _Blend:
         if max_degree < 1:
             raise BadInputError(f"no degree is left for a surrogate of {bfunction!r} under max_degree",
                                 limit=max_degree)
-        sur = erb_surrogate(bfunction, tolerance_b, min(max_degree, SURROGATE_MAX_DEGREE))
+        sur = erb_surrogate(bfunction, tolerance_b, min(max_degree, SURROGATE_MAX_DEGREE), local_degree=local_degree)
         self = cls.__new__(cls)
         self.bfunction = bfunction
         self.surrogate = sur
@@ -344,22 +361,24 @@ TOLERANCE_B_CAP = 0.125
 
 
 def _tolerance_b(budget: float, sensitivity: float) -> float:
-    """The tolerance on sup |B - p|: budget / sensitivity, rounded down to a power of 2 (so that nearby
-    requests, e.g. the knot intervals of one curve, share the surrogate cache), at most 1/8 (B and p
-    lie in [0, 1]; a loose tolerance lets a smooth ERBS use a single surrogate polynomial)."""
+    """The tolerance on sup |B - p|: budget / sensitivity, rounded down to a power of 2^(1/4) (so that
+    nearby requests, e.g. the knot intervals of one curve, share the surrogate cache, losing at most 16 %
+    of the budget), at most 1/8 (B and p lie in [0, 1]; a loose tolerance lets a smooth ERBS use a single
+    surrogate polynomial)."""
     if sensitivity <= 0:
         return TOLERANCE_B_CAP
     t = budget / sensitivity
-    t = 2.0 ** math.floor(math.log2(t))
-    return min(t, TOLERANCE_B_CAP)
+    t = 2.0 ** (math.floor(4.0 * math.log2(t)) / 4.0)
+    return min(t, budget / sensitivity, TOLERANCE_B_CAP)
 
 
-def _surrogate_blend(bfunction: Any, budget: float, sensitivity: float, max_degree: int, scale_note: str):
+def _surrogate_blend(bfunction: Any, budget: float, sensitivity: float, max_degree: int, scale_note: str,
+                     local_degree: int | None = None):
     from .errors import ToleranceUnreachableError
 
     tol_b = _tolerance_b(budget, sensitivity)
     try:
-        return _Blend.approximate(bfunction, tol_b, max_degree)
+        return _Blend.approximate(bfunction, tol_b, max_degree, local_degree)
     except ToleranceUnreachableError as exc:
         best = None if exc.limit is None else exc.limit * sensitivity
         raise ToleranceUnreachableError(
@@ -491,7 +510,7 @@ def _curve(erbs: ErbsCurve, tolerance: float, max_degree: int, seam: str):
             key = _tolerance_b(tolerance - margin, dk)
             if key not in cache:
                 cache[key] = _surrogate_blend(erbs.bfunction, tolerance - margin, dk, max_degree - extra,
-                                              f"sup|R - L| = {dk:.3g}")
+                                              f"sup|R - L| = {dk:.3g}", extra)
             blends.append(cache[key])
         blend = max(blends, key=lambda bl: bl.m)
     else:
@@ -680,8 +699,240 @@ def _cell_diff_bounds(ctrl, rational: bool) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
+def _blend_matrices(blend: "_Blend", d: int, p: int) -> np.ndarray:
+    """(2, K, p + 1, d + 1): matrix T[a, k] taking the Bezier coefficients of a degree-d polynomial f on
+    [0, 1] to those, in degree p, of f A_a on the k-th sub-interval [lo_k, hi_k] of the blend (A_0 = 1 - q_k,
+    A_1 = q_k; polynomial blends, Den = 1): elevation o Bernstein product o restriction, each applied to the
+    identity (all three are linear in the coefficients)."""
+    eye = np.eye(d + 1)
+    out = np.empty((2, len(blend.subs), p + 1, d + 1))
+    for k, (lo, hi, A0, A1, _den) in enumerate(blend.subs):
+        R = eye if (lo, hi) == (0.0, 1.0) else bezier.restrict(eye, lo, hi)
+        for a, A in enumerate((A0, A1)):
+            P = bezier.product(R, np.asarray(A, dtype=float), MAX_DEGREE)
+            out[a, k] = _elevate_to(P, p)
+    return out
+
+
+def _polynomial_grid(cells, nu: int, nv: int, BU: list, BV: list, pu: int, pv: int) -> np.ndarray:
+    """All Bezier patches of the result at once for polynomial cells and polynomial blends (Den = 1):
+    patch (i, ku; j, kv) = sum_ab T_u[a, ku] C_ab(i, j) T_v[b, kv]^T (``_blend_matrices`` of the blends of
+    u interval i and v interval j; C_ab the four active patches of cell (i, j), elevated to the highest
+    local bidegree), the tensor form of ``_cell_patch``.  Returns (sum_i K_i, sum_j K_j, pu + 1, pv + 1,
+    dim), rows ordered by interval, then piece."""
+    du = max(c.ctrl[a][b].shape[0] for c in cells for a in range(2) for b in range(2)) - 1
+    dv = max(c.ctrl[a][b].shape[1] for c in cells for a in range(2) for b in range(2)) - 1
+    C = np.stack([np.stack([np.stack([_elevate_patch_to(c.ctrl[a][b], du, dv) for b in range(2)])
+                            for a in range(2)]) for c in cells])  # (cells, 2, 2, du+1, dv+1, dim)
+    C = C.reshape((nu, nv) + C.shape[1:])
+    off_u = np.concatenate([[0], np.cumsum([len(bl.subs) for bl in BU])])
+    off_v = np.concatenate([[0], np.cumsum([len(bl.subs) for bl in BV])])
+    out = np.empty((off_u[-1], off_v[-1], pu + 1, pv + 1, C.shape[-1]))
+    groups_u: dict = {}
+    for i, bl in enumerate(BU):
+        groups_u.setdefault(id(bl), (bl, []))[1].append(i)
+    groups_v: dict = {}
+    for j, bl in enumerate(BV):
+        groups_v.setdefault(id(bl), (bl, []))[1].append(j)
+    for blu, I in groups_u.values():
+        TU = _blend_matrices(blu, du, pu)
+        I = np.array(I)
+        rows = off_u[I][:, None] + np.arange(TU.shape[1])
+        for blv, J in groups_v.values():
+            TV = _blend_matrices(blv, dv, pv)
+            J = np.array(J)
+            cols = off_v[J][:, None] + np.arange(TV.shape[1])
+            block = np.einsum("akxs,ijabstc,blyt->ikjlxyc", TU, C[np.ix_(I, J)], TV, optimize=True)
+            out[rows[:, :, None, None], cols[None, None, :, :]] = block
+    return out
+
+
+def _nurbs_on_grid(surf: NurbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
+    """S(gu[i], gv[j]) for all i, j: (len gu, len gv, dim), separably (sparse basis matrices, the
+    ``kernel.nurbs`` basis of each direction), the same values as ``surf.evaluate`` on the meshgrid."""
+    from scipy.sparse import csr_matrix
+
+    def basis(direction, t, n):
+        first, ders = direction.basis(t, 0)
+        p = ders.shape[-1] - 1
+        cols = direction.pole_index[first[:, None] + np.arange(p + 1)]
+        rows = np.repeat(np.arange(t.size), p + 1)
+        return csr_matrix((ders[:, 0].ravel(), (rows, cols.ravel())), shape=(t.size, n))
+
+    hom = surf.poles if surf.weights is None else surf.homogeneous_poles()
+    nup, nvp, c = hom.shape
+    Nu = basis(surf._du, np.asarray(gu, dtype=float), nup)
+    Nv = basis(surf._dv, np.asarray(gv, dtype=float), nvp)
+    r = (Nu @ hom.reshape(nup, -1)).reshape(gu.size, nvp, c)  # (gu, nvp, c)
+    r = Nv @ r.transpose(1, 0, 2).reshape(nvp, -1)  # (gv, gu * c)
+    vals = r.reshape(gv.size, gu.size, c).transpose(1, 0, 2)
+    return vals if surf.weights is None else vals[..., :-1] / vals[..., -1:]
+
+
+def _erbs_on_grid(erbs: ErbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
+    """The ERBS surface S(gu[i], gv[j]) = sum_ab P_ab A_a(w_u) A_b(w_v) (A_0 = 1 - B, A_1 = B) for all i, j,
+    separably per cell: the four active Bezier local patches in their own parameters (the ERBS's omega
+    maps, Bernstein matrices of each direction) and the B-functions on the 1-D samples.  The same formula
+    as ``ErbsSurface.evaluate`` (which works point by point), independent of the conversion's products,
+    restrictions and merges.  Bezier local patches only (as the surface conversion)."""
+    from .erbs import _omega
+
+    lu, lv = erbs._lu, erbs._lv
+    gu, gv = np.asarray(gu, dtype=float), np.asarray(gv, dtype=float)
+    tu, pos_u = lu.locate(gu, "right")
+    tv, pos_v = lv.locate(gv, "right")
+    out = np.empty((gu.size, gv.size, erbs.dim))
+
+    def local(line, slot, t, dom, deg):
+        a, scale = _omega(line, slot, dom)
+        s = dom[0] + (t - a) * scale
+        return bezier.bernstein_basis(deg, np.clip((s - dom[0]) / (dom[1] - dom[0]), 0.0, 1.0))
+
+    for iu in np.unique(pos_u):
+        I = np.flatnonzero(pos_u == iu)
+        ku = int(lu.intervals[iu])
+        wu = np.clip((tu[I] - lu.starts[iu]) / (lu.ends[iu] - lu.starts[iu]), 0.0, 1.0)
+        Bu = np.asarray(erbs.bfunction.derivatives(wu, 0), dtype=float).reshape(-1)
+        Au = (1.0 - Bu, Bu)
+        for iv in np.unique(pos_v):
+            J = np.flatnonzero(pos_v == iv)
+            kv = int(lv.intervals[iv])
+            wv = np.clip((tv[J] - lv.starts[iv]) / (lv.ends[iv] - lv.starts[iv]), 0.0, 1.0)
+            Bv = np.asarray(erbs.bfunction_v.derivatives(wv, 0), dtype=float).reshape(-1)
+            Av = (1.0 - Bv, Bv)
+            acc = np.zeros((I.size, J.size, erbs.dim))
+            for a, su in enumerate((ku, ku + 1)):
+                for b, sv in enumerate((kv, kv + 1)):
+                    patch = erbs.local_patches[lu.index[su]][lv.index[sv]]
+                    got = patch._bezier_ctrl()
+                    if got is None:
+                        raise UnsupportedError(f"erbs_to_nurbs needs Bezier local patches, got a "
+                                               f"{type(patch).__name__}")
+                    ctrl, rat = got
+                    Mu = local(lu, su, tu[I], patch.domain_u, ctrl.shape[0] - 1)
+                    Mv = local(lv, sv, tv[J], patch.domain_v, ctrl.shape[1] - 1)
+                    if rat:
+                        val = np.einsum("ix,xyc,jy->ijc", Mu, ctrl, Mv, optimize=True)
+                        acc += val[..., :-1] / val[..., -1:] * np.multiply.outer(Au[a], Av[b])[..., None]
+                    else:  # the blend weights folded into the Bernstein rows: one contraction
+                        acc += np.einsum("ix,xyc,jy->ijc", Mu * Au[a][:, None], ctrl, Mv * Av[b][:, None],
+                                         optimize=True)
+            out[np.ix_(I, J)] = acc
+    return out
+
+
 def _samples(breaks) -> np.ndarray:
     return np.concatenate([np.linspace(a, b, SAMPLES_PER_SPAN) for a, b in zip(breaks[:-1], breaks[1:])])
+
+
+def _direction_poles(blends: list, extra: int) -> int:
+    """Estimated pole count of one direction: degree p = extra + max m, multiplicity p - k at the
+    breakpoints of each interval's surrogate (C^k) and p - S at the ERBS knots."""
+    p = extra + max(bl.m for bl in blends)
+    inner = sum((len(bl.subs) - 1) * (p - min(bl.inner if bl.inner is not None else p - 1, p - 1)) for bl in blends)
+    return p + 1 + inner + (len(blends) - 1) * (p - min(bl.order for bl in blends))
+
+
+def _surface_blends(erbs, cells, nu, nv, eu, ev, dd, tolerance, max_degree):
+    """Per u interval and per v interval blends, the per-cell difference bounds and the rounding margin.
+
+    Exact B-functions: one blend per direction.  Approximate ones (the ERB): two choices, the one with
+    fewer poles is taken (``_direction_poles``):
+    * joint: one surrogate per direction for the worst cell, eps <= budget / max_cells(sensitivity), with
+      sensitivity = (|dU| + |dUV|) [u approximate] + (|dV| + 1.001 |dUV|) [v approximate];
+    * per interval (rows / columns of cells; a tensor B-spline has common knots along whole knot lines,
+      so this is the finest choice): eps_u[i] <= theta budget / max_j (|dU| + |dUV|)(i, j), then
+      eps_v[j] <= min_i (budget - eps_u[i] (|dU| + |dUV|)) / (|dV| + (1 + eps_u[i]) |dUV|) over the cells
+      (i, j) with the eps_u[i] actually reached (what a cell's u part leaves goes to v); theta = 1/2,
+      then in steps of 0.15 to either side while the pole count falls (1 or 0 when one direction is
+      exact).
+    Either way every cell has eps_u (|dU| + |dUV|) + eps_v (|dV| + (1 + eps_u) |dUV|) <= budget.
+    """
+    same = erbs.bfunction_v is erbs.bfunction
+    bu = _Blend(erbs.bfunction)
+    bv = bu if same else _Blend(erbs.bfunction_v)
+    if bu.subs is not None and bv.subs is not None:
+        return [bu] * nu, [bv] * nv, None, 0.0
+    diffs = np.array([_cell_diff_bounds(c.ctrl, c.rational) for c in cells]).reshape(nu, nv, 3)
+    scale = _pole_scale([c.ctrl[a][b] for c in cells for a in range(2) for b in range(2)])
+    margin = _rounding_margin(scale)
+    if tolerance <= margin:
+        from .errors import ToleranceUnreachableError
+        raise ToleranceUnreachableError(f"tolerance {tolerance:g} is below the rounding margin {margin:.3g} "
+                                        f"of an approximate conversion", limit=margin)
+    approx_u, approx_v = bu.subs is None, bv.subs is None
+    budget = tolerance - margin
+    dU, dV, dUV = diffs[..., 0], diffs[..., 1], diffs[..., 2]
+    # one B-function in both directions: within the budget of the higher local degree
+    e_u = max(eu, ev) if same else eu
+    e_v = e_u if same else ev
+    if approx_u:
+        _check_degree(e_u + 1, max_degree, f"local bidegree {dd} plus at least a linear surrogate")
+    if approx_v:
+        _check_degree(e_v + 1, max_degree, f"local bidegree {dd} plus at least a linear surrogate in v")
+
+    def blend_u(sens, note):
+        return _surrogate_blend(erbs.bfunction, budget, sens, max_degree - e_u, note, e_u)
+
+    def blend_v(sens, note):
+        return _surrogate_blend(erbs.bfunction_v, budget, sens, max_degree - e_v, note, e_v)
+
+    sens = float(np.max((dU + dUV) * approx_u + (dV + 1.001 * dUV) * approx_v))
+    note = f"sensitivity {sens:.3g}"
+    ju = blend_u(sens, note) if approx_u else bu
+    jv = (ju if same else blend_v(sens, note)) if approx_v else bv
+    joint = ([ju] * nu, [jv] * nv)
+    best = (_direction_poles(joint[0], eu) * _direction_poles(joint[1], ev), joint[0], joint[1])
+
+    def per_interval(theta):
+        if approx_u:
+            su = np.max(dU + dUV, axis=1) / theta
+            pu_list = [blend_u(float(s), f"sensitivity {s:.3g} of u interval {i}") for i, s in enumerate(su)]
+        else:
+            pu_list = [bu] * nu
+        if approx_v:
+            # what each cell's u part leaves of the budget goes to v
+            eps_u = np.array([bl.eps for bl in pu_list])[:, None]
+            left = budget - eps_u * (dU + dUV)
+            if np.any(left <= 0.0):
+                return None
+            sv = budget * np.max((dV + (1.0 + eps_u) * dUV) / left, axis=0)
+            pv_list = [blend_v(float(s), f"sensitivity {s:.3g} of v interval {j}") for j, s in enumerate(sv)]
+        else:
+            pv_list = [bv] * nv
+        return _direction_poles(pu_list, eu) * _direction_poles(pv_list, ev), pu_list, pv_list
+
+    if approx_u and approx_v:
+        # theta = 1/2, then steps of 0.15 towards either side while the pole count falls
+        got = mid = per_interval(0.5)
+        for step in (0.15, -0.15) if mid is not None else ():
+            theta, prev = 0.5 + step, mid
+            while 0.0 < theta < 1.0:
+                cand = per_interval(theta)
+                if cand is None or cand[0] >= prev[0]:
+                    break
+                prev = cand
+                theta += step
+            if prev[0] < got[0]:
+                got = prev
+    else:
+        got = per_interval(1.0 if approx_u else 0.0)
+    if got is not None and got[0] < best[0]:
+        best = got
+    return best[1], best[2], diffs, margin
+
+
+def _blends_note(BU: list, BV: list) -> str:
+    per = len({id(bl) for bl in BU}) > 1 or len({id(bl) for bl in BV}) > 1
+    return "surrogates per u interval and per v interval" if per else "one surrogate per direction"
+
+
+def _describe_blends(blends: list) -> str:
+    if len({id(bl) for bl in blends}) == 1:
+        return blends[0].describe()
+    worst = max(blends, key=lambda bl: (len(bl.subs), bl.m))
+    return (f"{worst.describe()} at worst; per interval: "
+            + ", ".join(f"{len(bl.subs)}x deg {bl.m}" for bl in blends))
 
 
 def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
@@ -696,87 +947,79 @@ def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
           max(max(c.ctrl[a][b].shape[1] for a in range(2) for b in range(2)) - 1 for c in cells))
     ext = [_cell_extra_degree(c.ctrl, c.rational) for c in cells]
     eu, ev = max(e[0] for e in ext), max(e[1] for e in ext)
-    bu = _Blend(erbs.bfunction)
-    bv = bu if same else _Blend(erbs.bfunction_v)
-    margin = 0.0
-    diffs = None
-    if bu.subs is None or bv.subs is None:
-        diffs = [_cell_diff_bounds(c.ctrl, c.rational) for c in cells]
-        scale = _pole_scale([c.ctrl[a][b] for c in cells for a in range(2) for b in range(2)])
-        margin = _rounding_margin(scale)
-        if tolerance <= margin:
-            from .errors import ToleranceUnreachableError
-            raise ToleranceUnreachableError(f"tolerance {tolerance:g} is below the rounding margin {margin:.3g} "
-                                            f"of an approximate conversion", limit=margin)
-        approx_u, approx_v = bu.subs is None, bv.subs is None
-        sens = max((du + duv) * approx_u + (dv + 1.001 * duv) * approx_v for du, dv, duv in diffs)
-        note = f"sensitivity {sens:.3g}"
-        if approx_u:
-            # one B-function in both directions: one surrogate, within the budget of the higher local degree
-            e_u = max(eu, ev) if same else eu
-            _check_degree(e_u + 1, max_degree, f"local bidegree {dd} plus at least a linear surrogate")
-            bu = _surrogate_blend(erbs.bfunction, tolerance - margin, sens, max_degree - e_u, note)
-            if same:
-                bv = bu
-        if approx_v and not same:
-            _check_degree(ev + 1, max_degree, f"local bidegree {dd} plus at least a linear surrogate in v")
-            bv = _surrogate_blend(erbs.bfunction_v, tolerance - margin, sens, max_degree - ev, note)
-    pu = max(eu + bu.m, bu.min_degree, 1)
-    pv = max(ev + bv.m, bv.min_degree, 1)
-    _check_degree(max(pu, pv), max_degree, f"local bidegree {dd} with the {bu.describe()}"
-                  + ("" if same else f" in u and the {bv.describe()} in v"))
-    Ku, Kv = len(bu.subs), len(bv.subs)
-    cell_grid = [[cells[i * nv + j] for j in range(nv)] for i in range(nu)]
-    grid, rational = [], False
-    for i in range(nu):
-        for ku, su in enumerate(bu.subs):
-            row = []
-            for j in range(nv):
-                c = cell_grid[i][j]
-                for kv, sv in enumerate(bv.subs):
-                    h, r = _cell_patch(c.ctrl, c.rational, su, sv, bu.min_degree, bv.min_degree)
-                    rational = rational or r
-                    row.append(h)
-            grid.append(row)
-    pu = max(1, max(h.shape[0] - 1 for row in grid for h in row))
-    pv = max(1, max(h.shape[1] - 1 for row in grid for h in row))
-    grid = [[_elevate_patch_to(h, pu, pv) for h in row] for row in grid]
-    if rational:
-        flat = _ensure_positive([h for row in grid for h in row], max_degree, "surface")
-        width = len(grid[0])
-        grid = [flat[i * width:(i + 1) * width] for i in range(len(grid))]
-        pu, pv = flat[0].shape[0] - 1, flat[0].shape[1] - 1
-        _check_degree(max(pu, pv), max_degree, "positive weights")
+    BU, BV, diffs, margin = _surface_blends(erbs, cells, nu, nv, eu, ev, dd, tolerance, max_degree)
+    pu = max(eu + max(bl.m for bl in BU), max(bl.min_degree for bl in BU), 1)
+    pv = max(ev + max(bl.m for bl in BV), max(bl.min_degree for bl in BV), 1)
+    desc_u, desc_v = _describe_blends(BU), _describe_blends(BV)
+    _check_degree(max(pu, pv), max_degree, f"local bidegree {dd} with the {desc_u}"
+                  + ("" if same and desc_u == desc_v else f" in u and the {desc_v} in v"))
+    min_u = max(bl.min_degree for bl in BU)
+    min_v = max(bl.min_degree for bl in BV)
+    polynomial = (not any(c.rational for c in cells)
+                  and all(np.all(sub[4] == 1.0) for bl in BU + BV for sub in bl.subs))
+    rational = False
+    if polynomial:
+        grid = _polynomial_grid(cells, nu, nv, BU, BV, pu, pv)
     else:
-        grid = [[pc[..., :-1] / pc[..., -1:] for pc in row] for row in grid]
+        grid = []
+        for i in range(nu):
+            for su in BU[i].subs:
+                row = []
+                for j in range(nv):
+                    c = cells[i * nv + j]
+                    for sv in BV[j].subs:
+                        h, r = _cell_patch(c.ctrl, c.rational, su, sv, min_u, min_v)
+                        rational = rational or r
+                        row.append(h)
+                grid.append(row)
+        pu = max(1, max(h.shape[0] - 1 for row in grid for h in row))
+        pv = max(1, max(h.shape[1] - 1 for row in grid for h in row))
+        grid = [[_elevate_patch_to(h, pu, pv) for h in row] for row in grid]
+        if rational:
+            flat = _ensure_positive([h for row in grid for h in row], max_degree, "surface")
+            width = len(grid[0])
+            grid = [flat[i * width:(i + 1) * width] for i in range(len(grid))]
+            pu, pv = flat[0].shape[0] - 1, flat[0].shape[1] - 1
+            _check_degree(max(pu, pv), max_degree, "positive weights")
+        else:
+            grid = [[pc[..., :-1] / pc[..., -1:] for pc in row] for row in grid]
 
-    def fine(line, blend, n_cells, cells_ab):
-        br, kinds = [], []
+    def fine(blends, n_cells, cells_ab):
+        """Breakpoints of the result's spans, the ERBS interval of each span, and whether a span is the
+        last one of its interval (the joint after it is an ERBS knot)."""
+        br, cell_of, last = [], [], []
         for i in range(n_cells):
             a, b = cells_ab(i)
-            for k, sub in enumerate(blend.subs):
+            subs = blends[i].subs
+            for k, sub in enumerate(subs):
                 br.append(a if k == 0 else a + sub[0] * (b - a))
-                kinds.append(k == len(blend.subs) - 1)
+                cell_of.append(i)
+                last.append(k == len(subs) - 1)
         br.append(cells_ab(n_cells - 1)[1])
-        return br, kinds
+        return br, cell_of, last
 
-    breaks_u, kinds_u = fine(lu, bu, nu, lambda i: (cells[i * nv].ua, cells[i * nv].ub))
-    breaks_v, kinds_v = fine(lv, bv, nv, lambda j: (cells[j].va, cells[j].vb))
-    tol = MERGE_RTOL * _pole_scale([h for row in grid for h in row])
+    breaks_u, cell_u, last_u = fine(BU, nu, lambda i: (cells[i * nv].ua, cells[i * nv].ub))
+    breaks_v, cell_v, last_v = fine(BV, nv, lambda j: (cells[j].va, cells[j].vb))
+    tol = MERGE_RTOL * (max(1.0, float(np.max(np.abs(grid)))) if polynomial else
+                        _pole_scale([h for row in grid for h in row]))
     per = [erbs.closed_u and seam == "periodic", erbs.closed_v and seam == "periodic"]
 
-    def joint_conts(axis, line, breaks, kinds, blend, periodic):
+    def joint_conts(axis, line, breaks, cell_of, last, blends, periodic):
         n_sp = len(breaks) - 1
         hs = np.diff(breaks)
-        K = len(blend.subs)
         conts = []
         joints = list(range(n_sp - 1)) + ([n_sp - 1] if periodic else [])
         for j in joints:
             k = (j + 1) % n_sp
-            at_knot = kinds[j]
-            ci = j // K  # ERBS cell index on the left of the joint
+            at_knot = last[j]
+            ci = cell_of[j]  # ERBS cell index on the left of the joint
             brk = at_knot and j < n_sp - 1 and int(line.intervals[ci + 1]) != int(line.intervals[ci]) + 1
-            want = 0 if brk else (blend.order if at_knot else blend.inner)
+            if brk:
+                want = 0
+            elif at_knot:
+                want = min(blends[ci].order, blends[cell_of[k]].order)
+            else:
+                want = min(blends[ci].inner, (pu if axis == 0 else pv) - 1)
             if not (rational or brk):
                 conts.append(want)
                 continue
@@ -799,13 +1042,13 @@ def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
             conts.append(c)
         return conts
 
-    cu = joint_conts(0, lu, breaks_u, kinds_u, bu, per[0])
-    cv = joint_conts(1, lv, breaks_v, kinds_v, bv, per[1])
+    cu = joint_conts(0, lu, breaks_u, cell_u, last_u, BU, per[0])
+    cv = joint_conts(1, lv, breaks_v, cell_v, last_v, BV, per[1])
     surf = merge_bezier_patches(grid, breaks_u, breaks_v, cu, cv, rational=rational, periodic=tuple(per))
     closed = (erbs.closed_u, erbs.closed_v)
-    exact = bu.exact and bv.exact
-    method = (f"{'exact' if exact else 'approximate'}: {bu.describe()}"
-              + ("" if same else f" (u), {bv.describe()} (v)")
+    exact = all(bl.exact for bl in BU + BV)
+    method = (f"{'exact' if exact else 'approximate'}: {desc_u}"
+              + ("" if same and desc_u == desc_v else f" (u), {desc_v} (v)")
               + f", tensor Bernstein products of local bidegree {dd} -> bidegree {surf.degree}"
               + (" (rational: homogeneous products)" if rational else "")
               + "".join(f", {'periodic' if per[i] else 'clamped at the seam'} in {'uv'[i]}"
@@ -820,18 +1063,22 @@ def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
         grids = [(coarse_u, fine_v)]
     measured, count, refs = 0.0, 0, []
     for gu, gv in grids:
-        uu, vv = np.meshgrid(gu, gv, indexing="ij")
-        ref = erbs.evaluate(uu, vv)
-        got = surf.evaluate(uu, vv)
+        ref = _erbs_on_grid(erbs, gu, gv)
+        got = _nurbs_on_grid(surf, gu, gv)
         measured = max(measured, float(np.max(np.linalg.norm(ref - got, axis=-1))))
-        count += uu.size
+        count += ref.shape[0] * ref.shape[1]
         refs.append(float(np.max(np.abs(ref))))
     if exact:
         return surf, _exact_certificate(tolerance, measured, count, method, np.array(refs))
-    eps_u, eps_v = bu.eps, bv.eps
-    bound = max(eps_u * (du + duv) + eps_v * (dv + (1.0 + eps_u) * duv) for du, dv, duv in diffs) + margin
-    method += (f"; bound = max over cells of eps_u (|dU| + |dUV|) + eps_v (|dV| + (1 + eps_u) |dUV|) "
-               f"with eps_u {eps_u:.3g}, eps_v {eps_v:.3g} + rounding {margin:.2g}")
+    eps_u = np.array([bl.eps for bl in BU])[:, None]
+    eps_v = np.array([bl.eps for bl in BV])[None, :]
+    dU, dV, dUV = diffs[..., 0], diffs[..., 1], diffs[..., 2]
+    terms = eps_u * (dU + dUV) + eps_v * (dV + (1.0 + eps_u) * dUV)
+    wi, wj = np.unravel_index(int(np.argmax(terms)), terms.shape)
+    bound = float(terms[wi, wj]) + margin
+    method += (f"; bound = max over cells of eps_u (|dU| + |dUV|) + eps_v (|dV| + (1 + eps_u) |dUV|), "
+               f"{_blends_note(BU, BV)}, worst cell ({wi}, {wj}) with eps_u "
+               f"{float(eps_u[wi, 0]):.3g}, eps_v {float(eps_v[0, wj]):.3g}, + rounding {margin:.2g}")
     return surf, Certificate(tolerance, bound, measured, count, method, exact=False).require()
 
 

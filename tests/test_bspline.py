@@ -651,6 +651,74 @@ def test_merge_bezier_patches_gives_back_the_surface(seed):
     assert_same_surface(surf, merged)
 
 
+def occ_bezier_arcs(curve: NurbsCurve) -> list[np.ndarray]:
+    """Bezier control points of a polynomial curve by OCC's GeomConvert_BSplineCurveToBezierCurve."""
+    conv = GeomConvert_BSplineCurveToBezierCurve(occ_curve(curve))
+    out = []
+    for i in range(1, conv.NbArcs() + 1):
+        arc = conv.Arc(i)
+        out.append(np.array([[arc.Pole(j).X(), arc.Pole(j).Y(), arc.Pole(j).Z()]
+                             for j in range(1, arc.NbPoles() + 1)]))
+    return out
+
+
+@pytest.mark.parametrize("degree, cont", [(8, [2, 2, 4, 2, 4, 4, 2]), (10, [2, 3, 3, 2, 7, 3, 2]),
+                                          (5, [4, 4, 4, 4, 4, 4, 4]), (3, [0, 1, 2, 0, 1, 2, 2]),
+                                          (20, [19, 19, 19, 19, 19, 19, 19])])
+def test_merge_assembles_the_poles_of_occs_pieces(degree, cont):
+    """The pole-assembly merge (most poles are Bezier points, the others blossoms of one piece) gives back
+    the spline whose pieces OCC extracted: same poles to rounding, with the multiplicities degree - c of
+    the conversion (C^2 at knots, C^3..C^(n-1) at surrogate breakpoints) and uneven spans.  Degree 20 with
+    C^19 joints (windows far from every piece: the blossoms lose ~7 digits) takes the least-squares form."""
+    rng = np.random.default_rng(460 + degree)
+    knots = np.concatenate([[0.0], np.cumsum(np.exp(rng.uniform(-1.2, 1.2, len(cont) + 1)))])
+    mults = np.array([degree + 1] + [degree - c for c in cont] + [degree + 1])
+    n = int(mults.sum()) - degree - 1
+    curve = NurbsCurve(degree, knots, mults, rng.normal(size=(n, 3)) * 7.0)
+    merged = bs.merge_bezier_pieces(occ_bezier_arcs(curve), knots, cont)
+    assert merged.mults.tolist() == mults.tolist()
+    if degree <= 10:  # at degree 20, C^19 poles are ill-conditioned in the pieces (OCC rounding x 1e4)
+        assert np.abs(merged.poles - curve.poles).max() <= 1e-14 * np.abs(curve.poles).max() * degree
+    assert_same_curve(curve, merged)
+
+
+def test_merge_rejects_pieces_that_are_not_ck_instead_of_smoothing():
+    """Pieces that are C^1 but not C^2 at a joint are refused when C^2 is asked (no silent smoothing), and
+    accepted as they are when C^1 is asked; a change of an inner Bezier point that no derivative of order
+    <= c at either end sees is kept exactly."""
+    rng = np.random.default_rng(470)
+    p = 8
+    knots = np.array([0.0, 0.7, 1.5, 2.1])
+    curve = NurbsCurve(p, knots, [p + 1, p - 2, p - 2, p + 1], rng.normal(size=(p + 1 + 2 * (p - 2), 3)))
+    pieces = occ_bezier_arcs(curve)
+    bent = [pc.copy() for pc in pieces]
+    bent[1][2] += [0.0, 0.0, 1e-4]  # second derivative at the start of piece 1 changes: C^1 at joint 0
+    with pytest.raises(ValueError, match=r"pieces 0 and 1 do not join C\^2 .* derivative order 2"):
+        bs.merge_bezier_pieces(bent, knots, 2)
+    kinked = bs.merge_bezier_pieces(bent, knots, [1, 2])
+    again = np.stack([c for _, c in bs.bezier_pieces(kinked)])
+    assert np.abs(again - np.stack(bent)).max() <= RTOL * scale_of_pieces(bent)
+    inner = [pc.copy() for pc in pieces]
+    inner[1][4] += [1e-3, 0.0, 0.0]  # seen only by derivatives of order >= 4 at both ends of piece 1
+    merged = bs.merge_bezier_pieces(inner, knots, 2)
+    again = np.stack([c for _, c in bs.bezier_pieces(merged)])
+    assert np.abs(again - np.stack(inner)).max() <= RTOL * scale_of_pieces(inner)
+    assert np.abs(again[1][4] - pieces[1][4] - [1e-3, 0.0, 0.0]).max() <= RTOL * scale_of_pieces(inner)
+
+
+def test_merge_bezier_patches_accepts_one_array():
+    """The surface merge takes the grid as one (n_u, n_v, du + 1, dv + 1, dim) array (all rows at once)."""
+    rng = np.random.default_rng(455)
+    surf = random_surface(rng, degree=(4, 3), rational=False)
+    patches = bs.bezier_patches(surf)
+    grid = np.array([[pc[2] for pc in row] for row in patches])
+    c_u = [4 - int(m) for m in surf.mults_u[1:-1]]
+    c_v = [3 - int(m) for m in surf.mults_v[1:-1]]
+    merged = bs.merge_bezier_patches(grid, surf.knots_u, surf.knots_v, c_u, c_v)
+    assert_same_arrays(merged, surf)
+    assert_same_surface(surf, merged)
+
+
 def test_merge_bezier_patches_rejects_a_crack():
     rng = np.random.default_rng(450)
     surf = random_surface(rng, degree=(3, 3), rational=False)

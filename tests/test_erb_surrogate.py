@@ -269,3 +269,46 @@ def test_general_alpha_beta(P):
     assert err <= s.bound + 1e-14 and s.bound <= 1e-8
     assert s(0.0) == 0.0 and s(1.0) == 1.0
     print(f"\nERB {P} tol 1e-8: degree {s.degree}, pieces {s.n_pieces}, bound {s.bound:.3e}, error {err:.3e}")
+
+
+# ------------------------------------------------------------------------------------------------
+# choice for a conversion (local_degree): fewest poles, C^(n-1) splines where they pay
+# ------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("P, tol", [(DEFAULT, 2.0**-8), ((1.0, 0.4, 1.0, 1.0), 2.0**-8), (DEFAULT, 1e-7)],
+                         ids=["default-loose", "mu0.4-loose", "default-1e-7"])
+def test_conversion_choice_fewest_poles_and_proven(P, tol):
+    """With the conversion's local degree the surrogate is chosen for the fewest poles per ERBS interval
+    (conversion_poles), among Hermite pieces and maximally smooth C^(n-1) splines of the top degree; the
+    result is never worse than the Hermite choice, and error (mpmath) <= bound <= tolerance; a spline has
+    exact end conditions, C^(n-1) joins and, for the symmetric ERB, exact mirror symmetry."""
+    from kernel.erb_surrogate import conversion_poles
+
+    B = ERBFunction(*P)
+    s = erb_surrogate(B, tol, 8, local_degree=3)
+    h = erb_surrogate(B, tol, 8)
+    assert conversion_poles(s, 3) <= conversion_poles(h, 3)
+    assert true_error(P, s) <= s.bound <= tol
+    S = s.flat_order
+    assert s(0.0) == 0.0 and s(1.0) == 1.0
+    assert np.all(s.pieces[0][: S + 1] == 0.0) and np.all(s.pieces[-1][-(S + 1):] == 1.0)
+    if tol > 1e-3:  # loose: the spline wins (13 vs 15 poles default, 9 vs 18 for mu = 0.4)
+        assert "spline" in s.method and s.degree == 8 and s.continuity == 7
+        assert conversion_poles(s, 3) < conversion_poles(h, 3)
+    else:  # tight: C^7 splines need ~3.5x the pieces, the Hermite septic stays
+        assert s is h
+    n, br = s.degree, s.breakpoints
+    for i in range(1, len(br) - 1):
+        L, R = np.asarray(s.pieces[i - 1]), np.asarray(s.pieces[i])
+        hL, hR = br[i] - br[i - 1], br[i + 1] - br[i]
+        for j in range(min(s.continuity, n) + 1):
+            dl = math.perm(n, j) * np.diff(L, j)[-1] / hL**j
+            dr = math.perm(n, j) * np.diff(R, j)[0] / hR**j
+            floor = 8 * math.perm(n, j) * 2**j * 2.2e-16 / min(hL, hR) ** j
+            assert abs(dl - dr) <= 1e-10 * max(abs(dl), abs(dr), 1.0) + floor, (i, j, dl, dr)
+    if B.symmetric:
+        x = np.arange(2049) / 4096.0
+        assert np.array_equal(s(1.0 - x), 1.0 - s(x))
+    with pytest.raises(ValueError, match="local_degree"):
+        erb_surrogate(B, tol, 8, local_degree=-1)

@@ -554,9 +554,7 @@ def test_erb_curve_measured_le_bound_le_tolerance(tol, closed, rational, params)
     assert np.max(np.abs(nurbs.evaluate(knots) - erbs.evaluate(knots))) <= 1e-12 * _scale(ref)
 
 
-# closed surfaces up to 1e-7 only: the merge of the many sub-spans (kernel.bspline least squares) makes
-# 1e-9 and 1e-10 on a periodic surface cost ~10 s each; the open surface covers those tolerances
-ERB_SURF_CASES = [(tol, (False, False)) for tol in ERB_TOLS] + [(tol, (True, False)) for tol in ERB_TOLS[:3]]
+ERB_SURF_CASES = [(tol, closed) for closed in ((False, False), (True, False)) for tol in ERB_TOLS]
 
 
 @pytest.mark.parametrize("tol, closed", ERB_SURF_CASES, ids=[f"{t:g}-{c}" for t, c in ERB_SURF_CASES])
@@ -623,3 +621,55 @@ def test_erb_surrogate_per_interval_follows_local_difference():
     ref = _quadrature_twin_curve(erbs).evaluate(t)
     assert cert.measured <= cert.bound <= 1e-8
     assert np.max(np.linalg.norm(_occ_curve_points(nurbs, t) - ref, axis=-1)) <= cert.bound
+
+
+def test_measurement_grid_evaluators_match_pointwise_evaluation():
+    """The converter measures on tensor grids, separably: the ERBS (four Bezier local patches per cell,
+    B-functions on 1-D samples) against ErbsSurface.evaluate point by point, and the NURBS (sparse basis
+    matrices) against OCC; rational patches and a closed direction included."""
+    from kernel.erbs_to_nurbs import _erbs_on_grid, _nurbs_on_grid
+
+    rng = np.random.default_rng(203)
+    for rational, closed in ((False, (False, False)), (True, (True, False)), (False, (False, True))):
+        erbs = _surface(rng, ERBFunction(), n=(3, 4), closed=closed, rational=rational)
+        (ua, ub), (va, vb) = erbs.domain
+        gu = np.concatenate([[ua, ub], rng.uniform(ua, ub, 17)])
+        gv = np.concatenate([[va, vb], rng.uniform(va, vb, 13)])
+        uu, vv = np.meshgrid(gu, gv, indexing="ij")
+        ref = erbs.evaluate(uu, vv)
+        got = _erbs_on_grid(erbs, gu, gv)
+        assert np.abs(got - ref).max() <= 1e-13 * _scale(ref)
+    surf, _ = erbs_to_nurbs(_surface(rng, RationalBFunction(1), n=(3, 3), closed=(True, False), deg=(2, 2)), 1e-6)
+    assert surf.is_rational and surf.periodic == (True, False)
+    (ua, ub), (va, vb) = surf.domain
+    gu, gv = rng.uniform(ua, ub, 11), rng.uniform(va, vb, 7)
+    uu, vv = np.meshgrid(gu, gv, indexing="ij")
+    occ = OCP.evaluate_surface(OCP.surface_to_native(surf), uu.ravel(), vv.ravel()).reshape(uu.shape + (3,))
+    assert np.abs(_nurbs_on_grid(surf, gu, gv) - occ).max() <= 1e-12 * _scale(occ)
+
+
+def test_erb_surface_surrogates_per_row_follow_local_difference():
+    """Surfaces choose a surrogate per u interval and per v interval (a tensor B-spline shares its knots
+    along whole knot lines): rows of cells whose neighbouring local patches nearly agree get a coarser
+    surrogate, hence fewer spans; measured <= bound <= tolerance against OCC and the quadrature ERB."""
+    rng = np.random.default_rng(204)
+    flat = np.full((4, 4, 3), 0.7)
+    rows = []
+    for i in range(5):  # u intervals 0, 1 see nearly equal (nearly constant) patches, 2, 3 differing ones
+        rows.append([BezierLocalPatch(flat + 1e-5 * rng.normal(size=flat.shape) if i < 3 else
+                                      rng.normal(size=flat.shape)) for _ in range(3)])
+    knots_u = [0.0, 0.0, 1.0, 2.0, 3.0, 4.0, 4.0]
+    knots_v = [0.0, 0.0, 1.0, 2.0, 2.0]
+    erbs = ErbsSurface(knots_u, knots_v, rows, ERBFunction())
+    tol = 1e-7
+    surf, cert = erbs_to_nurbs(erbs, tol)
+    assert "surrogates per u interval and per v interval" in cert.method
+    spans_u = np.diff(surf.knots_u)
+    first = int(np.sum(surf.knots_u < 1.0 - 1e-12))  # spans in [0, 1]
+    last = int(np.sum(surf.knots_u > 3.0 + 1e-12))  # spans in [3, 4]
+    assert first < last and spans_u.size == surf.knots_u.size - 1
+    assert not cert.exact and cert.measured <= cert.bound <= tol
+    u, v = rng.uniform(0.0, 4.0, 40), rng.uniform(0.0, 2.0, 40)
+    ref = _quadrature_twin_surface(erbs).evaluate(u, v)
+    got = OCP.evaluate_surface(OCP.surface_to_native(surf), u, v)
+    assert float(np.max(np.linalg.norm(got - ref, axis=-1))) <= cert.bound + 1e-13 * _scale(ref)
