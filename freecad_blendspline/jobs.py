@@ -305,3 +305,4 @@ def _json_default(obj: Any) -> Any:
 # jobs defined in their own modules register themselves on import (they import this module's helpers)
 from . import job_blend  # noqa: E402,F401
 from . import job_canal  # noqa: E402,F401
+from . import job_corner  # noqa: E402,F401
