@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .errors import BadInputError, ToleranceUnreachableError
+from .errors import BadInputError
 from .nurbs import NurbsCurve
 from .quadrics import Plane, Quadric
 
@@ -49,8 +49,9 @@ def pcurve_on_quadric(curve: NurbsCurve, quadric: Quadric, tolerance: float = PC
                       ) -> tuple[NurbsCurve, float]:
     """The pcurve of ``curve`` (3D, on ``quadric``) and its measured 3D deviation (module docstring).
 
-    Raises BadInputError when the curve is not on the quadric (by more than 1e-7 relative) and
-    ToleranceUnreachableError when the interpolation does not reach ``tolerance``.
+    Raises BadInputError when the curve is not on the quadric (by more than 1e-7 relative).  When the
+    interpolation does not reach ``tolerance`` (a curve through a parametric singularity, such as a
+    sphere's pole) the best pcurve found is returned with its deviation: the caller reports it.
     """
     if curve.dim != 3:
         raise BadInputError(f"a pcurve needs a 3D curve, got dimension {curve.dim}")
@@ -71,6 +72,7 @@ def pcurve_on_quadric(curve: NurbsCurve, quadric: Quadric, tolerance: float = PC
     periodic_dirs = [j for j, (lo, hi) in enumerate(quadric.natural_bounds) if math.isclose(hi - lo, 2 * math.pi)]
     knots = breaks.astype(float)
     dev = math.inf
+    best: tuple[NurbsCurve | None, float] = (None, math.inf)
     for _ in range(_MAX_REFINEMENTS):
         n_spans = len(knots) - 1
         t_fit = np.concatenate([np.linspace(knots[i], knots[i + 1], 13)[:-1] for i in range(n_spans)] + [[b]])
@@ -83,8 +85,12 @@ def pcurve_on_quadric(curve: NurbsCurve, quadric: Quadric, tolerance: float = PC
         # a fitted 3D curve lies only within `off` of the surface, so S(pcurve) cannot come closer to it
         if dev <= max(tolerance * scale, 4.0 * off):
             return pc, dev
+        if dev < best[1]:
+            best = (pc, dev)
         knots = np.sort(np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1])]))
         t_check = np.concatenate([np.linspace(knots[i], knots[i + 1], 17)[:-1] for i in range(len(knots) - 1)] + [[b]])
         pts = curve.evaluate(t_check)
-    raise ToleranceUnreachableError(f"the pcurve on the {quadric.kind} deviates by {dev:.3g} > {tolerance:g} "
-                                    f"after {_MAX_REFINEMENTS} refinements", limit=dev)
+    # near a parametric singularity (a sphere's pole) the angles are not smooth along the curve: the best
+    # fit is returned with its measured deviation, which the caller reports (a BRep edge then needs at
+    # least that tolerance)
+    return best[0], best[1]
