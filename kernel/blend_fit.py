@@ -9,7 +9,9 @@ Construction.
 1. **Exact spine, uniformising parameter.**  The spine is the integral curve of
    ``dm / dtau = grad F0 x grad F1`` (``F_k`` the implicit equations of the offsets) through the
    branch's first point, integrated by DOP853 (rtol = atol = 1e-13, dense output) up to the event
-   plane through the branch's last point (a loop: back through its first point).  For two quadrics
+   plane through the branch's last point (a loop: back through its first point; of all the
+   crossings of that plane the one at the point itself: a long loop can cross the plane elsewhere
+   in the same direction).  For two quadrics
    the curve is an elliptic quartic and this ``tau`` is its uniformising parameter (``dx / V_x`` is
    the holomorphic differential of a complete intersection of two quadrics): the coordinates are
    elliptic (meromorphic) functions of ``tau``, far easier to fit than in arc length, whose
@@ -36,7 +38,9 @@ Construction.
    [0, 1/2, 1], multiplicities [3, 2, 3]).  The across direction is ``v`` in [0, 1]: ``v = 0`` is on
    ``q0``, ``v = 1`` on ``q1``.
 3. **Fit.**  Each homogeneous row (4 coordinates) is fitted along ``t`` by least squares (normal
-   equations; at least 4 points per span and twice the pole count) with a degree-``p`` B-spline:
+   equations assembled from the p + 1 non-zero basis functions per sample and solved by banded
+   Cholesky, the cyclic corner of a periodic spline through a p x p Schur complement; at least 4
+   points per span and twice the pole count) with a degree-``p`` B-spline:
    periodic for a loop (the surface is periodic in ``u``, no seam; ``kernel.bspline.to_clamped``
    gives a clamped form with its seam at t = 0 if needed), clamped otherwise.  The knots
    equidistribute the density ``(max |D^4 rows|)^(1/4)`` (4th differences of the exact rows on
@@ -45,7 +49,9 @@ Construction.
    spans instead of 29 with uniform knots).  The first boundary row has weight exactly 1.  The span count is searched (secant on ``log err`` against
    ``log n``, then bisection) for the smallest one whose envelope error (8 points per span x 9
    across) is at most ``0.4 tolerance``; the degree is the one of the three highest odd degrees
-   up to ``max_degree`` (7, 9, 11 by default) with the fewest poles.
+   up to ``max_degree`` (7, 9, 11 by default) with the fewest poles: the highest is searched
+   first, a lower one is tried only at the largest span count that would not need more poles and
+   searched further only if that count meets the target.
 4. **Pcurves.**  The contacts' exact (u, v) on each quadric (``closest_point``; periodic parameters
    unwrapped) are fitted by clamped degree-``p`` B-splines, on the surface's knots first, then
    with doubled, density-adapted spans until ``q.point(pcurve)`` is within ``tolerance / 4`` of the
@@ -59,26 +65,37 @@ Construction.
    factor 2 is a safety margin.  It estimates the sup-norm error over the whole surface; it is not
    a proven bound.  The certificate is ``require()``d: a missed tolerance raises
    :class:`ToleranceUnreachableError`.
+6. **Largest feasible radius** (:func:`general_max_radius`).  A radius is feasible
+   (:func:`general_feasibility`) when both offsets exist, their intersection is traced in the
+   bounds without a singular point, every spine point is at the radius from both quadrics (not on
+   the spherical cap of a positive cone offset), ``radius * curvature < 1`` along the spine (the
+   pipe does not fold) and every section arc is below 180 degrees; the spine is traced coarsely
+   (0.3 rad of tangent turn per step) and the curvature and arc maxima refined between the traced
+   points.  The limit is bracketed by doubling / halving and closed in by regula falsi on the
+   margin ``max(radius * curvature - 1, arc / pi - 1)``, to 1e-6 relative.  The curvature
+   criterion is the pipe's (conservative: only the part of the circle inside the section arc
+   matters for the blend face).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import cho_factor, cho_solve, solveh_banded
 
 from .certify import Certificate
 from .envelope import grid_points_normals
 from .errors import BadInputError, NoContactError, ToleranceUnreachableError, UnsupportedError
-from .nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface
-from .offset_intersection import SpineBranch, project_to_intersection
+from .nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface, _Direction
+from .offset_intersection import PointField, SpineBranch, project_to_intersection
 from .quadrics import Cone, Quadric, Torus
 
-__all__ = ["FittedBlend", "Section", "exact_spine", "exact_sections", "fit_rolling_ball"]
+__all__ = ["FittedBlend", "Section", "exact_spine", "exact_sections", "fit_rolling_ball", "general_feasibility",
+           "general_max_radius"]
 
 _SPLIT_ANGLE = math.radians(170.0)  # arcs above this get two spans (the single span's middle
 # weight cos^2 h is then below 0.0076; single spans fitted far better than split ones up to here)
@@ -87,6 +104,7 @@ _REFINE_PER_SPAN, _REFINE_ACROSS = 8, 9  # envelope check while choosing the spa
 _CHECK_PER_SPAN, _CHECK_ACROSS = 32, 33  # the certificate's grid
 _TARGET = 0.4  # the refinement aims at this fraction of the tolerance (the estimate doubles it)
 _MAX_SPANS = 1000
+_COARSE_TURN = 0.3  # tangent turn per step when tracing for the radius limit (maxima refined after)
 _PARAMETER = "elliptic"  # "elliptic": d m / d tau = grad F0 x grad F1; "arc": arc length
 _DENSITY_POWER = 1.0  # knot density |D^4|^(power/4): plain equidistribution measured best (with the
 # elliptic parameter and polynomial rows; with arc length and square-root weights power 2 did)
@@ -152,16 +170,16 @@ def exact_spine(offsets: tuple[Quadric, Quadric], branch: SpineBranch) -> _Spine
     pts, tans = branch.points, branch.tangents
     m0, t0 = pts[0], tans[0]
 
-    sign = 1.0
-    _, n0, _, _ = o0._project(m0)
-    _, n1, _, _ = o1._project(m0)
-    if np.cross(n0, n1) @ t0 < 0:
-        sign = -1.0
+    f0, f1 = PointField(o0), PointField(o1)
+    g0, g1 = _gradient_scale_fn(o0), _gradient_scale_fn(o1)
 
     def speed(x):
-        _, n0, _, _ = o0._project(x)
-        _, n1, _, _ = o1._project(x)
-        return _gradient_scale(o0, x) * _gradient_scale(o1, x) * np.cross(n0, n1)
+        n0, n1 = f0(x)[1], f1(x)[1]
+        k = g0(x) * g1(x)
+        return np.array([k * (n0[1] * n1[2] - n0[2] * n1[1]), k * (n0[2] * n1[0] - n0[0] * n1[2]),
+                         k * (n0[0] * n1[1] - n0[1] * n1[0])])
+
+    sign = 1.0 if speed(m0) @ t0 >= 0 else -1.0
 
     if _PARAMETER == "arc":
         def rhs(s, x):
@@ -180,36 +198,122 @@ def exact_spine(offsets: tuple[Quadric, Quadric], branch: SpineBranch) -> _Spine
     else:
         target, tdir = pts[-1], tans[-1]
         start_check = 0.5 * est
+    # The end is the crossing of the plane through `target` normal to `tdir` *at* `target`: a long
+    # loop or arc may cross that (infinite) plane elsewhere in the same direction, so every
+    # crossing is recorded and the one nearest the target kept (a terminal event stopped the
+    # cylinder-cone loop there, 5 units short of its start: the fit then chased a jump).
+    near_tol = 1e-6 * max(1.0, float(np.max(np.abs(pts))))
 
     def end_event(s, x):
         if s < start_check:
             return -1.0
         return float((x - target) @ tdir)
 
-    end_event.terminal = True
+    end_event.terminal = False
     end_event.direction = 1.0
-    sol = solve_ivp(rhs, (0.0, 1.2 * est + 1e-9), m0, method="DOP853", rtol=1e-13, atol=1e-13,
-                    dense_output=True, events=end_event)
-    if sol.status != 1 or len(sol.t_events[0]) == 0:
+    s0 = 0.0
+    y0 = m0
+    segments = []
+    length = None
+    for stop in (1.05, 1.5, 2.5):  # est is the polyline's estimate: accurate to ~1e-4 relative
+        sol = solve_ivp(rhs, (s0, stop * est + 1e-9), y0, method="DOP853", rtol=1e-13, atol=1e-13,
+                        dense_output=True, events=end_event)
+        if sol.status < 0:
+            break
+        segments.append((s0, sol.sol))
+        te, ye = sol.t_events[0], sol.y_events[0]
+        if len(te):
+            dist = np.linalg.norm(ye - target, axis=1)
+            i = int(np.argmin(dist))
+            if dist[i] <= near_tol:
+                length = float(te[i])
+                break
+        s0, y0 = float(sol.t[-1]), sol.y[:, -1]
+    if length is None:
         raise NoContactError("the spine integration did not reach the branch end (singular spine?)")
-    length = float(sol.t_events[0][0])
-    return _Spine((o0, o1), length, branch.closed, sol.sol)
+    return _Spine((o0, o1), length, branch.closed, _Pieces(segments))
 
 
-def _gradient_scale(q: Quadric, x: np.ndarray) -> float:
-    """``|grad F|`` of the implicit equation ``F`` of ``q`` at a point x on it, up to a constant
+class _Pieces:
+    """The dense outputs of consecutive integration segments ``[(start, OdeSolution), ...]`` as
+    one vectorised callable.  DOP853's dense output is a polynomial of degree 7 on each step, so
+    each step is resampled once at 8 Chebyshev points and evaluated by Horner's rule on all
+    parameters at once (OdeSolution loops over the steps in Python: ~100 calls per evaluation).
+    The resampling is checked at a ninth point of every step; if it does not reproduce the dense
+    output (another interpolant), the OdeSolutions are called directly."""
+
+    _DEG = 7
+    _NODES = np.cos(np.pi * (np.arange(_DEG + 1) + 0.5) / (_DEG + 1))  # in (-1, 1)
+    _VINV = np.linalg.inv(np.vander(_NODES, _DEG + 1, increasing=True))
+
+    def __init__(self, segments):
+        self.starts = np.array([s for s, _ in segments])
+        self.sols = [f for _, f in segments]
+        self.coef = None
+        try:
+            ts = [np.asarray(f.ts, dtype=float) for f in self.sols]
+            items = [(t0, t1, it) for f, t in zip(self.sols, ts) for t0, t1, it in zip(t[:-1], t[1:], f.interpolants)]
+        except AttributeError:
+            return
+        lo = np.array([min(t0, t1) for t0, t1, _ in items])
+        hi = np.array([max(t0, t1) for t0, t1, _ in items])
+        coef = np.empty((len(items), self._DEG + 1, 3))
+        worst, size = 0.0, 1.0
+        check = np.array([0.3])
+        for k, (a, b, it) in enumerate(items):
+            mid, half = 0.5 * (a + b), 0.5 * (b - a)
+            y = np.asarray(it(mid + half * np.append(self._NODES, check))).T  # (9, 3)
+            coef[k] = self._VINV @ y[:-1]
+            got = np.polynomial.polynomial.polyval(check[0], coef[k])
+            worst = max(worst, float(np.max(np.abs(got - y[-1]))))
+            size = max(size, float(np.max(np.abs(y))))
+        if worst <= 1e-13 * size:
+            self.lo, self.hi, self.coef = lo, hi, coef
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if self.coef is not None:
+            k = np.clip(np.searchsorted(self.lo, s, side="right") - 1, 0, len(self.lo) - 1)
+            x = (s - 0.5 * (self.lo[k] + self.hi[k])) / (0.5 * (self.hi[k] - self.lo[k]))
+            c = self.coef[k]
+            y = c[:, -1]
+            for j in range(self._DEG - 1, -1, -1):
+                y = y * x[:, None] + c[:, j]
+            return y.T
+        if len(self.sols) == 1:
+            return self.sols[0](s)
+        k = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, len(self.sols) - 1)
+        out = np.empty((3, len(s)))
+        for j in np.unique(k):
+            out[:, k == j] = self.sols[j](s[k == j])
+        return out
+
+
+def _gradient_scale_fn(q: Quadric):
+    """``x -> |grad F|`` of the implicit equation ``F`` of ``q`` at a point x on it, up to a constant
     factor: 1 for planes, spheres and cylinders (``|grad F|`` is constant on them), the distance
     from the apex for a cone (``F = cos^2 a |y|^2 - (y.Z)^2``, ``|grad F| = 2 sin a cos a |y|``),
-    and ``|grad F| / (4 R)`` for a torus (``F = (|y|^2 + R^2 - r^2)^2 - 4 R^2 rho^2``)."""
+    and ``|grad F| / (4 R)`` for a torus (``F = (|y|^2 + R^2 - r^2)^2 - 4 R^2 rho^2``).  Plain float
+    arithmetic: it is called once per ODE right-hand side."""
     if isinstance(q, Cone):
-        return float(np.linalg.norm(x - q.apex))
+        ax, ay, az = (float(v) for v in q.apex)
+        return lambda x: math.sqrt((x[0] - ax) ** 2 + (x[1] - ay) ** 2 + (x[2] - az) ** 2)
     if isinstance(q, Torus):
-        y = q.frame.to_local(x)
+        (ox, oy, oz), Z = (float(v) for v in q.frame.origin), tuple(float(v) for v in q.frame.z_dir)
         big, small = q.major_radius, q.minor_radius
-        g = 4.0 * (y @ y + big * big - small * small) * y
-        g[:2] -= 8.0 * big * big * y[:2]
-        return float(np.linalg.norm(g)) / (4.0 * big)
-    return 1.0
+
+        def torus(x):
+            dx, dy, dz = x[0] - ox, x[1] - oy, x[2] - oz
+            h = dx * Z[0] + dy * Z[1] + dz * Z[2]
+            yy = dx * dx + dy * dy + dz * dz
+            a = 4.0 * (yy + big * big - small * small)
+            b = 8.0 * big * big
+            # g = a y - b (y - h Z): |g|^2 = (a - b)^2 |y|^2 + (2 (a - b) b + b^2) h^2
+            g2 = (a - b) ** 2 * yy + (2.0 * (a - b) * b + b * b) * h * h
+            return math.sqrt(max(g2, 0.0)) / (4.0 * big)
+
+        return torus
+    return lambda x: 1.0
 
 
 @dataclass(frozen=True)
@@ -315,10 +419,12 @@ def _adapted_knots(probe: tuple[np.ndarray, np.ndarray] | None, n_spans: int, de
     return knots, mults
 
 
-def _basis_matrix(degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool, t: np.ndarray) -> np.ndarray:
-    n = int(np.sum(mults[:-1])) if periodic else int(np.sum(mults)) - degree - 1
-    probe = NurbsCurve(degree, knots, mults, np.eye(n), None, periodic)
-    return probe.evaluate(t)
+def _basis_band(degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool,
+                t: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """The non-zero basis functions at t: pole indices (N, p + 1), values (N, p + 1), pole count."""
+    d = _Direction(degree, np.asarray(knots, dtype=float), np.asarray(mults, dtype=int), periodic)
+    first, ders = d.basis(np.asarray(t, dtype=float), 0)
+    return d.pole_index[first[:, None] + np.arange(degree + 1)], ders[:, 0, :], d.n_poles
 
 
 def _fit_count(n_spans: int, degree: int) -> int:
@@ -335,13 +441,50 @@ def _per_span(knots: np.ndarray, count: int, periodic: bool) -> np.ndarray:
 
 def _fit(values: np.ndarray, t: np.ndarray, degree: int, knots: np.ndarray, mults: np.ndarray,
          periodic: bool) -> np.ndarray:
-    """Least-squares B-spline fit of values (N, ...) at t on the given knots; poles (n, ...)."""
-    B = _basis_matrix(degree, knots, mults, periodic, t)
+    """Least-squares B-spline fit of values (N, ...) at t on the given knots; poles (n, ...).
+
+    Normal equations assembled from the p + 1 non-zero basis functions per sample (the
+    collocation matrix is banded, with >= 4 samples per span: well conditioned), then a dense
+    Cholesky of the small n x n system: no product of dense N x n matrices."""
+    idx, nb, n = _basis_band(degree, knots, mults, periodic, t)
     flat = values.reshape(len(t), -1)
-    # normal equations (B is banded with >= 4 samples per span: well conditioned); much faster
-    # than an SVD least-squares here
-    poles = cho_solve(cho_factor(B.T @ B), B.T @ flat)
-    return poles.reshape((B.shape[1],) + values.shape[1:])
+    lin = (idx[:, :, None] * n + idx[:, None, :]).ravel()
+    gram = np.bincount(lin, (nb[:, :, None] * nb[:, None, :]).ravel(), minlength=n * n).reshape(n, n)
+    rhs = np.empty((n, flat.shape[1]))
+    w = nb.ravel()
+    ii = idx.ravel()
+    for c in range(flat.shape[1]):
+        rhs[:, c] = np.bincount(ii, w * np.repeat(flat[:, c], degree + 1), minlength=n)
+    poles = _spd_band_solve(gram, rhs, degree, periodic)
+    return poles.reshape((n,) + values.shape[1:])
+
+
+def _band_lower(a: np.ndarray, p: int) -> np.ndarray:
+    """The lower band storage of :func:`scipy.linalg.solveh_banded` of a symmetric matrix."""
+    n = len(a)
+    ab = np.zeros((p + 1, n))
+    for k in range(p + 1):
+        ab[k, : n - k] = np.diagonal(a, -k)
+    return ab
+
+
+def _spd_band_solve(gram: np.ndarray, rhs: np.ndarray, p: int, periodic: bool) -> np.ndarray:
+    """Solve ``gram x = rhs`` for a symmetric positive definite matrix of (cyclic, if periodic)
+    bandwidth p: banded Cholesky (LAPACK pbsv, level-2 work) instead of a dense one, whose
+    multithreaded BLAS calls cost 100x more than the arithmetic on a loaded machine (0.15 ms
+    against ~30 ms for n = 96 on 2 busy cores).  Cyclic: the last p unknowns are eliminated
+    through their p x p Schur complement ``S = C - B^T A^-1 B`` (A the banded leading block)."""
+    n = len(gram)
+    if not periodic:
+        return solveh_banded(_band_lower(gram, p), rhs, lower=True)
+    if n < 2 * p + 2:
+        return cho_solve(cho_factor(gram), rhs)
+    m = n - p
+    a, b, c = gram[:m, :m], gram[:m, m:], gram[m:, m:]
+    sol = solveh_banded(_band_lower(a, p), np.hstack([b, rhs[:m]]), lower=True)
+    ainv_b, ainv_f = sol[:, :p], sol[:, p:]
+    x2 = np.linalg.solve(c - b.T @ ainv_b, rhs[m:] - b.T @ ainv_f)
+    return np.vstack([ainv_f - ainv_b @ x2, x2])
 
 
 def _surface(rows_poles: np.ndarray, degree: int, knots, mults, periodic: bool) -> NurbsSurface:
@@ -380,13 +523,16 @@ def _envelope_on(surface: NurbsSurface, quadrics, radius: float, sides, u: np.nd
     """Max envelope error, signed envelope errors e_k (2, nu, nv) on the grid u x v (for the better
     normal sign) and the contact gap (max |distance| of the rows v = v0 / v1 from q0 / q1)."""
     p, n = grid_points_normals(surface, u, v)
-    best = None
-    for sgn in (1.0, -1.0):
-        c = p + (sgn * radius) * n
-        e = np.stack([q.signed_distance(c) - k * radius for q, k in zip(quadrics, sides)])
-        mx = float(np.max(np.abs(e)))
-        if best is None or mx < best[0]:
-            best = (mx, e)
+
+    def errors(sgn, pp, nn):
+        c = pp + (sgn * radius) * nn
+        return np.stack([q.signed_distance(c) - k * radius for q, k in zip(quadrics, sides)])
+
+    # the normal sign from the first row (a wrong sign is ~2 R off everywhere), then the whole
+    # grid with that sign only: never below the smaller of the two signs' maxima
+    sgn = min((1.0, -1.0), key=lambda g: float(np.max(np.abs(errors(g, p[:1], n[:1])))))
+    e = errors(sgn, p, n)
+    best = (float(np.max(np.abs(e))), e)
     gap = max(float(np.max(np.abs(quadrics[0].signed_distance(p[:, 0])))),
               float(np.max(np.abs(quadrics[1].signed_distance(p[:, -1])))))
     return best[0], best[1], gap
@@ -455,9 +601,18 @@ def fit_rolling_ball(quadrics: Sequence[Quadric], radius: float, ball_side: Sequ
         # in units of the tolerance: the envelope error and, if asked for, the contact gap
         return max(env, gap * tol / gap_tol), surf, data
 
-    for p in degrees:
+    # Highest degree first (it nearly always needs the fewest poles); a lower degree is then only
+    # tried at the largest span count that would not need more poles than the best so far, and
+    # searched further only if that count meets the target (ties go to the lower degree).
+    for p in sorted(degrees, reverse=True):
         n_min = p + 1 if spine.closed else 1
-        n = min(max_spans, max(n_min, 8 if best is None else best[2] * 3 // 4))
+        extra = 0 if spine.closed else p  # poles along = spans + extra
+        if best is None:
+            n = min(max_spans, max(n_min, 8))
+            n_max = max_spans
+        else:
+            n_max = min(max_spans, best[0] - extra)
+            n = n_max
         if n < n_min:
             continue
         good, bad = None, n_min - 1
@@ -471,7 +626,7 @@ def fit_rolling_ball(quadrics: Sequence[Quadric], radius: float, ball_side: Sequ
                 bad = n
             if good is not None and good[0] - bad <= 1:
                 break
-            if good is None and n >= max_spans:
+            if good is None and n >= n_max:
                 break
             # error model err ~ C n^-k, k from the last two attempts (else the degree)
             k = float(p)
@@ -481,13 +636,12 @@ def fit_rolling_ball(quadrics: Sequence[Quadric], radius: float, ball_side: Sequ
             n_new = 2 * n if err == math.inf else int(math.ceil(n * (err / target) ** (1.0 / k)))
             if good is not None:
                 n_new = min(n_new, good[0] - 1)
-            n_new = min(max(n_new, bad + 1), max_spans, 3 * n)
+            n_new = min(max(n_new, bad + 1), n_max, 3 * n)
             n = n_new
         if good is not None:
             n, surf, data = good
-            poles = surf.shape[0] * surf.shape[1]
-            if best is None or poles < best[0]:
-                best = (poles, p, n, surf, data)
+            if best is None or n + extra <= best[0]:
+                best = (n + extra, p, n, surf, data)
     if best is None:
         raise ToleranceUnreachableError(f"the blend could not be fitted to {tol:g} with degree <= {max_degree} "
                                         f"and {max_spans} spans (last envelope error {last_err:.3g})",
@@ -567,3 +721,244 @@ def _fit_pcurve(q: Quadric, k: int, spine: "_Spine", quadrics, contact: NurbsCur
     dev = float(np.max(np.linalg.norm(on_q - ck, axis=-1)))
     gap = float(np.max(np.abs(q.signed_distance(ck))))
     return pc, dev, gap
+
+
+# --------------------------------------------------------------------------- largest feasible radius
+
+
+def _spine_curvature(offsets: tuple[Quadric, Quadric], x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Curvature of the intersection curve of the two offsets at its points x (N, 3) with unit
+    tangents t.  The curvature vector k is normal to t, so in the span of the unit normals n0, n1,
+    and a curve on a level set of a distance function g has ``n . k = -t . (D_t n)`` (differentiate
+    ``n(c(s)) . c'(s) = 0``): ``k = alpha n0 + beta n1`` with ``[[1, c], [c, 1]] (alpha, beta) =
+    (kn0, kn1)``, ``c = n0 . n1``, ``kn_i = -t . D_t n_i``.  ``D_t n_i`` is the central difference of
+    the exact normal field with step 1e-4 / (curvature bound of the surfaces): relative error
+    ~1e-8, far below what the bisection on the radius resolves."""
+    kb = max(max(_curvature_scale(q, x) for q in offsets), 1e-12)
+    h = 1e-4 / kb
+    kn = []
+    for q in offsets:
+        dn = (q.normal(x + h * t) - q.normal(x - h * t)) / (2.0 * h)
+        kn.append(-np.sum(t * dn, axis=-1))
+    n0, n1 = offsets[0].normal(x), offsets[1].normal(x)
+    c = np.sum(n0 * n1, axis=-1)
+    det = np.maximum(1.0 - c * c, 1e-300)
+    alpha = (kn[0] - c * kn[1]) / det
+    beta = (kn[1] - c * kn[0]) / det
+    return np.sqrt(np.maximum(alpha * alpha + beta * beta + 2.0 * alpha * beta * c, 0.0))
+
+
+def _curvature_scale(q: Quadric, x: np.ndarray) -> float:
+    """The largest principal curvature of q at the points x (a bound; 0 for a plane)."""
+    from .quadrics import Cylinder, Plane, Sphere
+
+    if isinstance(q, Plane):
+        return 0.0
+    if isinstance(q, (Sphere, Cylinder)):
+        return 1.0 / q.radius
+    loc = q.frame.to_local(x)
+    rho = float(np.min(np.hypot(loc[:, 0], loc[:, 1])))
+    if isinstance(q, Torus):  # meridian 1 / r, parallels |cos v| / rho (rho >= R - r)
+        return max(1.0 / q.minor_radius, 1.0 / max(rho, q.major_radius - q.minor_radius))
+    if isinstance(q, Cone):
+        return q._cos / max(rho, 1e-12)
+    return 1.0
+
+
+def _check_pair(quadrics: Any, ball_side: Any) -> tuple[Quadric, Quadric, tuple[int, int]]:
+    try:
+        q0, q1 = quadrics
+    except (TypeError, ValueError):
+        raise BadInputError(f"quadrics must be a pair, got {quadrics!r}") from None
+    if not (isinstance(q0, Quadric) and isinstance(q1, Quadric)):
+        raise BadInputError(f"quadrics must be Quadric instances, got {type(q0).__name__}, {type(q1).__name__}")
+    try:
+        sides = tuple(int(s) for s in ball_side)
+    except (TypeError, ValueError):
+        raise BadInputError(f"ball_side must be a pair of +1 / -1, got {ball_side!r}") from None
+    if len(sides) != 2 or any(s not in (-1, 1) for s in sides):
+        raise BadInputError(f"ball_side must be a pair of +1 / -1, got {ball_side!r}")
+    return q0, q1, sides
+
+
+class Feasibility(NamedTuple):
+    """The answer of :func:`general_feasibility`."""
+
+    reason: str
+    branches: list
+    margin: float = math.nan
+
+
+def general_feasibility(quadrics: Sequence[Quadric], radius: float, ball_side: Sequence[int], bounds: Any,
+                        near: Any = None, *, seeds: Any = None, step: float | None = None,
+                        max_turn: float = 0.05) -> "Feasibility":
+    """Whether the general rolling-ball blend of ``radius`` exists in ``bounds``: returns a
+    :class:`Feasibility` ``(reason, branches, margin)`` with ``reason == ""`` when it does, else one of
+
+    * ``"offset"``: an offset does not exist (``q.offset`` refuses: a radius at least that of a
+      sphere, cylinder or torus tube the ball is inside of, or a torus offset that is no ring);
+    * ``"no contact"``: the offsets do not meet in the bounds (with ``seeds``: not near them);
+    * ``"singular"``: the offsets are tangent somewhere on the spine (a branch ends at a node);
+    * ``"off the surface"``: a spine point is not at distance ``radius`` from its quadric (the
+      spherical cap of a positive cone offset about the apex, see ``Cone.offset``);
+    * ``"curvature"``: ``radius * max curvature of the spine >= 1`` (the pipe around the spine
+      folds over: the blend self-intersects);
+    * ``"arc"``: a section arc reaches 180 degrees (antipodal contacts: the blend is not defined).
+
+    The spine is traced (``seeds``, ``step``, ``max_turn`` as :func:`trace_offset_intersection`; ``near``
+    keeps the component nearest it) and every condition is checked at the traced points, with the
+    curvature of :func:`_spine_curvature` and the exact sections, their maxima refined between the
+    traced points (:func:`_curve_max`).  ``branches``: the traced spine components (also when a
+    condition fails, except for "offset" and "no contact"); ``margin``: ``max(radius * max
+    curvature - 1, max arc / pi - 1)`` (negative when both hold; NaN when not reached)."""
+    from .offset_intersection import trace_offset_intersection
+
+    q0, q1, sides = _check_pair(quadrics, ball_side)
+    try:
+        r = float(radius)
+    except (TypeError, ValueError):
+        raise BadInputError(f"radius must be a positive number, got {radius!r}") from None
+    if not (math.isfinite(r) and r > 0):
+        raise BadInputError(f"radius must be a positive number, got {radius!r}")
+    try:
+        offsets = (q0.offset(sides[0] * r), q1.offset(sides[1] * r))
+    except ValueError:
+        return Feasibility("offset", [])
+    try:
+        branches = trace_offset_intersection(*offsets, bounds, near=near, seeds=seeds, step=step,
+                                             max_turn=max_turn)
+    except NoContactError:
+        return Feasibility("no contact", [])
+    scale = max(1.0, r, float(max(np.max(np.abs(b.points)) for b in branches)))
+    for b in branches:
+        if "singular" in b.ends:
+            return Feasibility("singular", branches)
+    def curvature(x, t):
+        return _spine_curvature(offsets, x, t)
+
+    def arc(x, t):
+        return exact_sections((q0, q1), x).angle
+
+    margin = -math.inf
+    for b in branches:
+        x = b.points
+        for q, k in zip((q0, q1), sides):
+            if np.max(np.abs(q.signed_distance(x) - k * r)) > 1e-9 * scale:
+                return Feasibility("off the surface", branches)
+        margin = max(margin, r * _curve_max(offsets, b, curvature) - 1.0)
+        margin = max(margin, _curve_max(offsets, b, arc) / (math.pi - 1e-9) - 1.0)
+    if margin >= 0.0:
+        kappa = max(r * _curve_max(offsets, b, curvature) for b in branches) - 1.0
+        return Feasibility("curvature" if kappa >= 0.0 else "arc", branches, margin)
+    return Feasibility("", branches, margin)
+
+
+def _curve_max(offsets: tuple[Quadric, Quadric], branch: SpineBranch, f, rounds: int = 2) -> float:
+    """The maximum of ``f(points, tangents)`` along the exact curve through ``branch``: the traced
+    points' values, then around each peak within 10% of the top, twice, 33 points on the chords to
+    the neighbours pulled onto the curve (each round shrinks the bracket 16-fold: the error of a
+    smooth maximum by ~256)."""
+    x = branch.points
+    v = f(x, branch.tangents)
+    top = float(np.max(v))
+    n = len(x)
+    nb_prev = np.roll(np.arange(n), 1) if branch.closed else np.maximum(np.arange(n) - 1, 0)
+    nb_next = np.roll(np.arange(n), -1) if branch.closed else np.minimum(np.arange(n) + 1, n - 1)
+    peaks = np.nonzero((v >= v[nb_prev]) & (v >= v[nb_next]) & (v >= top - 0.1 * abs(top)))[0]
+    s = np.linspace(-1.0, 1.0, 33)
+    for i in peaks[:16]:
+        a, c, b = x[nb_prev[i]], x[i], x[nb_next[i]]
+        for _ in range(rounds):
+            pts = np.where(s[:, None] < 0, c + (-s[:, None]) * (a - c), c + s[:, None] * (b - c))
+            pts, ok = project_to_intersection(*offsets, pts)
+            if not np.any(ok):
+                break
+            pts = pts[ok]
+            _, n0, _, _ = offsets[0]._project(pts)
+            _, n1, _, _ = offsets[1]._project(pts)
+            tt = np.cross(n0, n1)
+            tt /= np.maximum(np.linalg.norm(tt, axis=-1, keepdims=True), 1e-300)
+            vals = f(pts, tt)
+            j = int(np.argmax(vals))
+            top = max(top, float(vals[j]))
+            c = pts[j]
+            a, b = pts[max(j - 1, 0)], pts[min(j + 1, len(pts) - 1)]
+    return top
+
+
+def general_max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int], bounds: Any, near: Any = None,
+                       start: float | None = None, rel_tol: float = 1e-6) -> float | None:
+    """The largest radius for which :func:`general_feasibility` holds (the spine exists in the
+    bounds, meets the offsets' tangency nowhere, stays at the radius from both quadrics, has
+    ``radius * curvature < 1`` and section arcs below 180 degrees), to ``rel_tol`` relative (the
+    returned radius is feasible, ``(1 + rel_tol)`` times it is not).  From ``start`` (default: 1e-3
+    of the box diagonal) the radius is doubled while feasible, halved while not, then the bracket
+    is closed in by regula falsi on the feasibility margin (bisection where it has no slope); None
+    when it stays feasible up to twice the box diagonal, 0.0 when no radius down to 1e-9 of it is.  Each radius after the first is traced from the points of
+    the last feasible spine (continuation: the same components, no parameter-grid seeding), with
+    a full seeding only when those points do not reach the curve."""
+    from .offset_intersection import _check_bounds
+
+    lo_b, hi_b = _check_bounds(bounds)
+    diag = float(np.linalg.norm(hi_b - lo_b))
+    try:
+        r = 1e-3 * diag if start is None else float(start)
+    except (TypeError, ValueError):
+        raise BadInputError(f"start must be a positive number, got {start!r}") from None
+    if not (math.isfinite(r) and r > 0):
+        raise BadInputError(f"start must be a positive number, got {start!r}")
+    _check_pair(quadrics, ball_side)
+    last: list[np.ndarray] = []  # points of the last feasible spine
+
+    def margin(rad: float) -> float:
+        """Negative iff feasible: the curvature / arc margin, +1 for the other reasons."""
+        seeds = None
+        if last:
+            pts = np.vstack(last)
+            seeds = pts[:: max(1, len(pts) // 64)]
+        res = general_feasibility(quadrics, rad, ball_side, bounds, near, seeds=seeds, max_turn=_COARSE_TURN)
+        if res.reason == "no contact" and seeds is not None:
+            res = general_feasibility(quadrics, rad, ball_side, bounds, near, max_turn=_COARSE_TURN)
+        if not res.reason:
+            last[:] = [b.points for b in res.branches]
+            return min(res.margin, -1e-300)
+        return res.margin if res.reason in ("curvature", "arc") else 1.0
+
+    g = margin(r)
+    if g < 0:
+        lo, glo, hi = r, g, 2.0 * r
+        while (ghi := margin(hi)) < 0:
+            lo, glo, hi = hi, ghi, 2.0 * hi
+            if lo > 2.0 * diag:
+                return None
+    else:
+        hi, ghi, lo = r, g, 0.5 * r
+        while (glo := margin(lo)) >= 0:
+            hi, ghi, lo = lo, glo, 0.5 * lo
+            if lo < 1e-9 * diag:
+                return 0.0
+    # Illinois regula falsi on the margin (continuous where curvature or arc bind), kept off the
+    # bracket ends by a quarter of the tolerance so that both ends close in; a bisection step when
+    # the margin gives no slope (the other reasons) or the bracket did not halve in two steps.
+    side, widths = 0, [hi - lo]
+    while hi - lo > rel_tol * hi:
+        delta = 0.25 * rel_tol * hi
+        slow = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
+        if 0 < ghi < 1.0 and glo < 0 and not slow:
+            x = hi - ghi * (hi - lo) / (ghi - glo)
+        else:
+            x = 0.5 * (lo + hi)
+        x = min(max(x, lo + delta), hi - delta)
+        gx = margin(x)
+        if gx < 0:
+            lo, glo = x, gx
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+        else:
+            hi, ghi = x, gx
+            if side == 1:
+                glo *= 0.5
+            side = 1
+        widths.append(hi - lo)
+    return lo

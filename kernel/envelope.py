@@ -25,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .nurbs import NurbsCurve, NurbsSurface
+from .nurbs import NurbsSurface, _Direction
 from .quadrics import Quadric
 
 __all__ = ["surface_points_normals", "grid_points_normals", "envelope_error", "contact_measures"]
@@ -106,25 +106,47 @@ def _nudged_normals(surface: NurbsSurface, ub: np.ndarray, vb: np.ndarray) -> np
     return n
 
 
-def _basis_table(degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool, t: np.ndarray) -> np.ndarray:
-    """Values and first derivatives of all basis functions at t: shape (2, len(t), n_poles)
-    (the curve with identity poles: its coordinates are the basis functions)."""
-    n = int(np.sum(mults[:-1])) if periodic else int(np.sum(mults)) - degree - 1
-    return NurbsCurve(degree, knots, mults, np.eye(n), None, periodic).derivatives(t, 1)
+def _basis_band(degree: int, knots: np.ndarray, mults: np.ndarray, periodic: bool,
+                t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The p + 1 non-zero basis functions at t and their first derivatives: pole indices
+    (len(t), p + 1) and values (2, len(t), p + 1)."""
+    d = _Direction(degree, np.asarray(knots, dtype=float), np.asarray(mults, dtype=int), periodic)
+    first, ders = d.basis(np.asarray(t, dtype=float), 1)
+    return d.pole_index[first[:, None] + np.arange(degree + 1)], np.moveaxis(ders, 1, 0)
+
+
+def _contract(idx: np.ndarray, vals: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """``out[i] = sum_k vals[i, k] h[idx[i, k]]`` (banded basis times poles along axis 0), one
+    basis function at a time: no dense basis table, no matrix product."""
+    out = vals[:, 0].reshape((-1,) + (1,) * (h.ndim - 1)) * h[idx[:, 0]]
+    for k in range(1, idx.shape[1]):
+        out += vals[:, k].reshape((-1,) + (1,) * (h.ndim - 1)) * h[idx[:, k]]
+    return out
 
 
 def grid_points_normals(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points and unit normals on the tensor grid ``u x v`` (shapes (nu, nv, 3)), by contracting
-    the per-direction basis tables with the homogeneous poles (much faster than pointwise
+    """Points and unit normals on the tensor grid ``u x v`` (shapes (nu, nv, 3)), contracting the
+    per-direction banded basis values with the homogeneous poles (much faster than pointwise
     evaluation); degenerate normals as :func:`surface_points_normals`."""
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
-    bu = _basis_table(surface.degree[0], surface.knots_u, surface.mults_u, surface.periodic[0], u)
-    bv = _basis_table(surface.degree[1], surface.knots_v, surface.mults_v, surface.periodic[1], v)
-    h = surface.homogeneous_poles()
-    a00 = np.einsum("ia,jb,abc->ijc", bu[0], bv[0], h, optimize=True)
-    a10 = np.einsum("ia,jb,abc->ijc", bu[1], bv[0], h, optimize=True)
-    a01 = np.einsum("ia,jb,abc->ijc", bu[0], bv[1], h, optimize=True)
+    iu, bu = _basis_band(surface.degree[0], surface.knots_u, surface.mults_u, surface.periodic[0], u)
+    iv, bv = _basis_band(surface.degree[1], surface.knots_v, surface.mults_v, surface.periodic[1], v)
+    h = surface.homogeneous_poles()  # (n_u, n_v, 4)
+    nu, nv, (pu, pv) = len(u), len(v), (iu.shape[1], iv.shape[1])
+    if nu * pu * h.shape[1] + nu * nv * pv <= nv * pv * h.shape[0] + nu * nv * pu:
+        # u first (many u samples, few poles across, as along a blend): (nu, n_v, 4), then v
+        hu0 = _contract(iu, bu[0], h)
+        hu1 = _contract(iu, bu[1], h)
+        a00 = np.moveaxis(_contract(iv, bv[0], np.moveaxis(hu0, 1, 0)), 0, 1)
+        a10 = np.moveaxis(_contract(iv, bv[0], np.moveaxis(hu1, 1, 0)), 0, 1)
+        a01 = np.moveaxis(_contract(iv, bv[1], np.moveaxis(hu0, 1, 0)), 0, 1)
+    else:
+        hv0 = np.moveaxis(_contract(iv, bv[0], np.moveaxis(h, 1, 0)), 0, 1)  # (n_u, nv, 4)
+        hv1 = np.moveaxis(_contract(iv, bv[1], np.moveaxis(h, 1, 0)), 0, 1)
+        a00 = _contract(iu, bu[0], hv0)
+        a10 = _contract(iu, bu[1], hv0)
+        a01 = _contract(iu, bu[0], hv1)
     w = a00[..., 3:]
     p = a00[..., :3] / w
     su = (a10[..., :3] - a10[..., 3:] * p) / w

@@ -14,12 +14,13 @@ found when it crosses a grid edge of either (components smaller than a grid cell
 
 Tracing (predictor-corrector continuation).  Predictor ``x + h t`` with ``t = n0 x n1 / |n0 x n1|``;
 corrector Newton on ``g0 = g1 = 0, t.(x - x_pred) = 0`` (the 3 x 3 Keller system), converged to
-~1e-15 relative.  The step ``h`` is accepted when the tangent turns by at most 0.05 rad and the
+~1e-15 relative.  The step ``h`` is accepted when the tangent turns by at most 0.05 rad (``max_turn``) and the
 chord's sagitta estimate ``angle * h / 8`` is at most the chord tolerance, halved otherwise and
 grown from the same estimate after success; it never exceeds ``step`` (default: box diagonal / 64)
 nor ``0.5 sigma / K`` where ``sigma = |n0 x n1|`` and ``K`` bounds the two surfaces' normal
-curvatures: ``|d sigma / ds| <= K``, so no step can jump over a singular point (where the offsets
-are tangent, ``sigma = 0``).  A branch ends
+curvatures near the point (cones and tori: from its distance rho to the axis, ``cos a / (rho / 2)``
+and ``max(1 / r, 1 / max(rho / 2, R - r))``): ``|d sigma / ds| <= K``, so no step can jump over a
+singular point (where the offsets are tangent, ``sigma = 0``).  A branch ends
 
 * ``"closed"``: the chord of a step passes within twice the chord tolerance of the branch's first
   point, with the tangent there in the marching direction (the first point is not repeated);
@@ -31,6 +32,11 @@ are tangent, ``sigma = 0``).  A branch ends
   at one point), so the caller must split the blend at it (see :attr:`SpineBranch.ends`).
 
 Components are deduplicated: a seed within half a step of an already traced point is skipped.
+Instead of the grid, the caller may give seeds (a branch traced for a nearby radius: continuation).
+
+The marching evaluates one point at a time, so it uses :class:`PointField` (the quadrics' signed
+distance and normal in plain float arithmetic, the formulas of ``Quadric._project``) and a 3 x 3
+Cramer solve: ~20x cheaper per point than the vectorised numpy calls.
 """
 
 from __future__ import annotations
@@ -44,7 +50,7 @@ import numpy as np
 from .errors import BadInputError, NoContactError
 from .quadrics import Cone, Cylinder, Plane, Quadric, Sphere, Torus, TWO_PI
 
-__all__ = ["SpineBranch", "trace_offset_intersection", "project_to_intersection"]
+__all__ = ["PointField", "SpineBranch", "trace_offset_intersection", "project_to_intersection"]
 
 _GRID_POINTS = 62500  # samples per quadric for the seeds
 _MAX_TURN = 0.05  # radians of tangent turn per accepted step
@@ -100,6 +106,70 @@ def _eval(q0: Quadric, q1: Quadric, x: np.ndarray):
     return s0, s1, n0, n1
 
 
+class PointField:
+    """Signed distance and outward unit normal of one quadric at single points, in plain float
+    arithmetic: the same formulas as ``q._project`` (kernel.quadrics: local frame coordinates,
+    ``rho = hypot(x, y)``, the meridian projection of each type), ~20x cheaper per point than the
+    vectorised call, which the marching and the spine ODE make one point at a time."""
+
+    __slots__ = ("kind", "o", "m", "a", "b", "c")
+
+    def __init__(self, q: Quadric):
+        f = q.frame
+        self.o = tuple(float(v) for v in f.origin)
+        self.m = tuple(tuple(float(v) for v in row) for row in (f.x_dir, f.y_dir, f.z_dir))
+        self.a = self.b = self.c = 0.0
+        if isinstance(q, Plane):
+            self.kind = 0
+        elif isinstance(q, Cylinder):
+            self.kind, self.a = 1, float(q.radius)
+        elif isinstance(q, Cone):
+            self.kind, self.a, self.b = 2, float(q._sin), float(q._cos)
+        elif isinstance(q, Sphere):
+            self.kind, self.a = 3, float(q.radius)
+        elif isinstance(q, Torus):
+            self.kind, self.a, self.b = 4, float(q.major_radius), float(q.minor_radius)
+        else:
+            raise BadInputError(f"unsupported surface type {type(q).__name__}")
+
+    def __call__(self, p) -> tuple[float, tuple[float, float, float]]:
+        """``(signed distance, (nx, ny, nz))`` at the point p (3 floats)."""
+        (X, Y, Z), (ox, oy, oz) = self.m, self.o
+        dx, dy, dz = float(p[0]) - ox, float(p[1]) - oy, float(p[2]) - oz
+        h = dx * Z[0] + dy * Z[1] + dz * Z[2]
+        k = self.kind
+        if k == 0:
+            return h, Z
+        x = dx * X[0] + dy * X[1] + dz * X[2]
+        y = dx * Y[0] + dy * Y[1] + dz * Y[2]
+        rho = math.hypot(x, y)
+        if rho == 0.0:
+            cx, cy = 1.0, 0.0
+        else:
+            cx, cy = x / rho, y / rho
+        if k == 1:
+            sd, nr, nh = rho - self.a, 1.0, 0.0
+        elif k == 2:
+            sa, ca = self.a, self.b
+            if rho * sa + h * ca >= 0.0:
+                sd, nr, nh = rho * ca - h * sa, ca, -sa
+            else:
+                sd = math.hypot(rho, h)
+                nr, nh = rho / sd, h / sd
+        elif k == 3:
+            sd = math.hypot(rho, h)
+            nr, nh = (1.0, 0.0) if sd == 0.0 else (rho / sd, h / sd)
+            sd -= self.a
+        else:
+            dr = rho - self.a
+            d = math.hypot(dr, h)
+            nr, nh = (1.0, 0.0) if d == 0.0 else (dr / d, h / d)
+            sd = d - self.b
+        rx, ry = nr * cx, nr * cy
+        return sd, (rx * X[0] + ry * Y[0] + nh * Z[0], rx * X[1] + ry * Y[1] + nh * Z[1],
+                    rx * X[2] + ry * Y[2] + nh * Z[2])
+
+
 def _curvature_bound(q: Quadric, x: np.ndarray) -> float:
     """An upper bound of the normal curvatures of q near the foot of x (0 for a plane)."""
     if isinstance(q, Plane):
@@ -107,12 +177,34 @@ def _curvature_bound(q: Quadric, x: np.ndarray) -> float:
     if isinstance(q, (Sphere, Cylinder)):
         return 1.0 / q.radius
     if isinstance(q, Torus):
-        return max(1.0 / q.minor_radius, 1.0 / (q.major_radius - q.minor_radius))
+        # meridian 1 / r; parallel |cos v| / rho <= 1 / rho, rho >= R - r the distance from the
+        # axis (with margin, as for the cone: near the inner equator of a nearly horn torus the
+        # global bound 1 / (R - r) would stall the marching far from it)
+        loc = q.frame.to_local(x)
+        rho = math.hypot(loc[0], loc[1])
+        return max(1.0 / q.minor_radius, 1.0 / max(0.5 * rho, q.major_radius - q.minor_radius))
     if isinstance(q, Cone):
         loc = q.frame.to_local(x)
         rho = math.hypot(loc[0], loc[1])
         return q._cos / max(0.5 * rho, 1e-300)  # curvature cos(a)/rho of the parallel, with margin
     return 1e300
+
+
+def _curvature_bound_fn(q: Quadric, field: "PointField"):
+    """``x -> _curvature_bound(q, x)`` in plain float arithmetic (the marching calls it per step)."""
+    if isinstance(q, (Cone, Torus)):
+        c, (X, Y, _), o = q._cos if isinstance(q, Cone) else 0.0, field.m, field.o
+
+        def rho(x):
+            dx, dy, dz = x[0] - o[0], x[1] - o[1], x[2] - o[2]
+            return math.hypot(dx * X[0] + dy * X[1] + dz * X[2], dx * Y[0] + dy * Y[1] + dz * Y[2])
+
+        if isinstance(q, Cone):
+            return lambda x: c / max(0.5 * rho(x), 1e-300)
+        big, small = q.major_radius, q.minor_radius
+        return lambda x: max(1.0 / small, 1.0 / max(0.5 * rho(x), big - small))
+    k = _curvature_bound(q, np.zeros(3))
+    return lambda x: k
 
 
 def project_to_intersection(q0: Quadric, q1: Quadric, x: Any, *, tol: float = 0.0,
@@ -213,56 +305,76 @@ def _seeds_on(qa: Quadric, qb: Quadric, lo: np.ndarray, hi: np.ndarray, margin: 
 # --------------------------------------------------------------------------- marching
 
 
+def _cross(a, b) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _solve3(r0, r1, r2, rhs) -> tuple[float, float, float] | None:
+    """The solution of the 3 x 3 system with rows r0, r1, r2 (Cramer's rule via cross products)."""
+    c12, c20, c01 = _cross(r1, r2), _cross(r2, r0), _cross(r0, r1)
+    det = r0[0] * c12[0] + r0[1] * c12[1] + r0[2] * c12[2]
+    if det == 0.0 or not math.isfinite(det):
+        return None
+    a, b, c = rhs
+    return tuple((a * c12[i] + b * c20[i] + c * c01[i]) / det for i in range(3))
+
+
 class _Tracer:
-    def __init__(self, q0: Quadric, q1: Quadric, lo: np.ndarray, hi: np.ndarray, step: float):
+    def __init__(self, q0: Quadric, q1: Quadric, lo: np.ndarray, hi: np.ndarray, step: float,
+                 max_turn: float = _MAX_TURN):
         self.q0, self.q1 = q0, q1
+        self.max_turn = max_turn
+        self.f0, self.f1 = PointField(q0), PointField(q1)
         self.lo, self.hi = lo, hi
+        self.lo_t, self.hi_t = tuple(float(v) for v in lo), tuple(float(v) for v in hi)
+        self.k0, self.k1 = _curvature_bound_fn(q0, self.f0), _curvature_bound_fn(q1, self.f1)
         self.hmax = step
-        self.chord = 1e-3 * step
+        self.chord = 1e-3 * step * (max_turn / _MAX_TURN) ** 2  # the sagitta grows as turn^2
         self.hmin = 1e-9 * step
         self.scale = max(1.0, float(np.max(np.abs(np.concatenate([lo, hi])))))
 
     def tangent(self, x: np.ndarray) -> tuple[np.ndarray, float]:
-        _, _, n0, n1 = _eval(self.q0, self.q1, x)
-        t = np.cross(n0, n1)
-        s = float(np.linalg.norm(t))
+        t = _cross(self.f0(x)[1], self.f1(x)[1])
+        s = math.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+        t = np.array(t)
         return (t / s if s > 0 else t), s
 
     def curvature(self, x: np.ndarray) -> float:
-        return _curvature_bound(self.q0, x) + _curvature_bound(self.q1, x)
+        return self.k0(x) + self.k1(x)
 
     def inside(self, x: np.ndarray, slack: float = 0.0) -> bool:
-        return bool(np.all(x >= self.lo - slack) and np.all(x <= self.hi + slack))
+        lo, hi = self.lo_t, self.hi_t
+        return all(lo[i] - slack <= x[i] <= hi[i] + slack for i in range(3))
 
     def correct(self, xp: np.ndarray, t: np.ndarray, face: tuple[int, float] | None = None):
         """Newton on g0 = g1 = 0 plus t.(x - xp) = 0 (or x_j = b on a box face)."""
-        x = xp.copy()
-        tol = 4e-16 * max(1.0, float(np.max(np.abs(xp))))
+        xp = [float(v) for v in xp]
+        x = list(xp)
+        tol = 4e-16 * max(1.0, max(abs(v) for v in xp))
+        if face is None:
+            row = tuple(float(v) for v in t)
+        else:
+            j, b = face
+            row = tuple(1.0 if i == j else 0.0 for i in range(3))
         for it in range(12):
-            s0, s1, n0, n1 = _eval(self.q0, self.q1, x)
+            s0, n0 = self.f0(x)
+            s1, n1 = self.f1(x)
             if face is None:
-                c = float(t @ (x - xp))
-                row = t
+                c = row[0] * (x[0] - xp[0]) + row[1] * (x[1] - xp[1]) + row[2] * (x[2] - xp[2])
             else:
-                j, b = face
                 c = x[j] - b
-                row = np.eye(3)[j]
-            r = np.array([s0, s1, c])
-            if np.max(np.abs(r)) <= tol and it > 0:
-                return x, True
-            J = np.vstack([n0, n1, row])
-            try:
-                dx = np.linalg.solve(J, -r)
-            except np.linalg.LinAlgError:
-                return x, False
-            x = x + dx
-            if not np.all(np.isfinite(x)):
-                return x, False
-            if np.linalg.norm(dx) <= 1e-16 * self.scale:
-                s0, s1, _, _ = _eval(self.q0, self.q1, x)
-                return x, max(abs(s0), abs(s1)) <= 1e3 * tol
-        s0, s1, _, _ = _eval(self.q0, self.q1, x)
-        return x, max(abs(s0), abs(s1)) <= 1e3 * tol
+            if max(abs(s0), abs(s1), abs(c)) <= tol and it > 0:
+                return np.array(x), True
+            dx = _solve3(n0, n1, row, (-s0, -s1, -c))
+            if dx is None:
+                return np.array(x), False
+            x = [x[i] + dx[i] for i in range(3)]
+            if not all(math.isfinite(v) for v in x):
+                return np.array(x), False
+            if math.sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]) <= 1e-16 * self.scale:
+                break
+        s0, s1 = self.f0(x)[0], self.f1(x)[0]
+        return np.array(x), max(abs(s0), abs(s1)) <= 1e3 * tol
 
     def clip(self, x: np.ndarray, xn: np.ndarray, t: np.ndarray) -> np.ndarray:
         """The crossing of the curve with the box face that the chord x -> xn crosses first."""
@@ -314,9 +426,11 @@ class _Tracer:
             tn, sn = self.tangent(xc)
             if tn @ t < 0:
                 tn = -tn
-            turn = math.atan2(float(np.linalg.norm(np.cross(t, tn))), float(t @ tn))
+            cr = _cross(t, tn)
+            turn = math.atan2(math.sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), float(t @ tn))
             sag = turn * h / 8.0
-            if turn > _MAX_TURN or sag > self.chord or np.linalg.norm(xc - x) > 1.5 * h:
+            chord = math.dist(xc, x)
+            if turn > self.max_turn or sag > self.chord or chord > 1.5 * h:
                 h *= 0.5
                 continue
             if not self.inside(xc):
@@ -341,11 +455,11 @@ class _Tracer:
                             pts.pop()
                             tans.pop()
                         return pts, tans, "closed"
-            travelled += float(np.linalg.norm(xc - x))
+            travelled += chord
             pts.append(xc)
             tans.append(tn)
             x, t, sig = xc, tn, sn
-            grow = 2.0 if turn == 0 else min(2.0, math.sqrt(self.chord / max(sag, 1e-300)), _MAX_TURN / turn)
+            grow = 2.0 if turn == 0 else min(2.0, math.sqrt(self.chord / max(sag, 1e-300)), self.max_turn / turn)
             h = min(self.hmax, h * max(1.0, 0.9 * grow))
         raise NoContactError(f"the intersection tracing did not end after {_MAX_POINTS} points")
 
@@ -369,14 +483,19 @@ def _check_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def trace_offset_intersection(q0: Quadric, q1: Quadric, bounds: Any, *, step: float | None = None,
-                              near: Sequence[float] | None = None) -> list[SpineBranch]:
+                              near: Sequence[float] | None = None, seeds: Any = None,
+                              max_turn: float = _MAX_TURN) -> list[SpineBranch]:
     """Every component of ``q0 ∩ q1`` inside the box ``bounds = (min, max)`` (or the one nearest
     ``near``), traced as :class:`SpineBranch` polylines (see the module docstring for the method).
 
     ``q0``, ``q1`` are the quadrics to intersect (for a blend: the offsets).  ``step`` is the
     largest marching step (default: box diagonal / 64; the steps adapt to curvature below it).
+    ``seeds`` (M, 3): points near the curve to start from instead of the parameter-grid seeds
+    (e.g. a branch traced for a nearby radius: only the components they lead to are traced).
+    ``max_turn``: the largest tangent turn per step (radians, default 0.05; the chord tolerance
+    scales with its square), larger for a coarse, cheap trace.
     Raises :class:`NoContactError` when the surfaces do not meet in the box, or only touch
-    tangentially at isolated points.
+    tangentially at isolated points (with ``seeds``: when none of them reaches the curve).
     """
     for q in (q0, q1):
         if not isinstance(q, Quadric):
@@ -388,6 +507,8 @@ def trace_offset_intersection(q0: Quadric, q1: Quadric, bounds: Any, *, step: fl
     step = float(step)
     if not (math.isfinite(step) and step > 0):
         raise BadInputError(f"step must be a positive number, got {step!r}")
+    if not (isinstance(max_turn, (int, float)) and 0 < max_turn <= 1.0):
+        raise BadInputError(f"max_turn must be in (0, 1] radians, got {max_turn!r}")
     if near is not None:
         near = np.array(near, dtype=float)
         if near.shape != (3,) or not np.all(np.isfinite(near)):
@@ -395,12 +516,17 @@ def trace_offset_intersection(q0: Quadric, q1: Quadric, bounds: Any, *, step: fl
     names = f"{q0.kind} and {q1.kind}"
     margin = 1e-9 * diag
     raw, bests = [], []
-    for qa, qb in ((q0, q1), (q1, q0)):
-        s, best = _seeds_on(qa, qb, lo, hi, margin)
-        raw.append(s)
-        if best is not None:
-            bests.append(best)
-    raw = np.vstack(raw)
+    if seeds is not None:
+        raw = np.array(seeds, dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(raw)):
+            raise BadInputError("seeds must be finite points")
+    else:
+        for qa, qb in ((q0, q1), (q1, q0)):
+            s, best = _seeds_on(qa, qb, lo, hi, margin)
+            raw.append(s)
+            if best is not None:
+                bests.append(best)
+        raw = np.vstack(raw)
     seeds = np.empty((0, 3))
     if len(raw):
         proj, ok = project_to_intersection(q0, q1, raw)
@@ -410,7 +536,7 @@ def trace_offset_intersection(q0: Quadric, q1: Quadric, bounds: Any, *, step: fl
         _diagnose_tangency(q0, q1, bests, lo, hi, names)
         raise NoContactError(f"the surfaces {names} do not meet inside the bounds "
                              f"[{lo.tolist()}, {hi.tolist()}]")
-    tracer = _Tracer(q0, q1, lo, hi, step)
+    tracer = _Tracer(q0, q1, lo, hi, step, float(max_turn))
     branches: list[SpineBranch] = []
     traced = np.empty((0, 3))
     touching = None

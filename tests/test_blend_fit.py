@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from freecad_blendspline.backends import get_backend
-from kernel.blend_fit import fit_rolling_ball
+from kernel.blend_fit import exact_spine, fit_rolling_ball, general_feasibility, general_max_radius
 from kernel.envelope import contact_measures, envelope_error, grid_points_normals
 from kernel.errors import BadInputError, ToleranceUnreachableError
 from kernel.offset_intersection import trace_offset_intersection
-from kernel.quadrics import Cone, Cylinder, Plane, Sphere
+from kernel.quadrics import Cone, Cylinder, Plane, Sphere, Torus
 
 BOX = ((-50.0, -50.0, -50.0), (50.0, 50.0, 50.0))
 TEE = (Cylinder((0, 0, 0), (1, 0, 0), 5.0), Cylinder((0, 0, 0), (0, 0, 1), 3.0))
@@ -166,3 +166,112 @@ def test_cone_cylinder():
     assert len(branches) == 2
     fb = fit_rolling_ball(quads, 0.5, (1, 1), branches[0], 1e-6)
     _check(fb, quads, 0.5, (1, 1), 1e-6)
+
+
+def test_long_loop_spine_closes():
+    # a 52-unit loop whose start plane (through the first point, normal to the tangent) the loop
+    # crosses again elsewhere in the same direction: the spine ODE must run to the start point
+    # itself, not stop at that crossing (it did, 5 units short, and no fit converged)
+    quads = (Cylinder((0, 0, 0), (1, 0, 0), 4.0), Cone((0.3, 0.2, 9), (0.05, 0.1, -1), 0.35))
+    box = ((-12.0,) * 3, (12.0,) * 3)
+    offsets = tuple(q.offset(0.6) for q in quads)
+    (br,) = trace_offset_intersection(*offsets, box)
+    assert br.closed and br.length > 50.0
+    spine = exact_spine(offsets, br)
+    m = spine(np.linspace(0.0, 1.0, 8001))
+    assert np.linalg.norm(m[-1] - m[0]) < 1e-9
+    # the exact spine passes through every traced point (the whole loop, once)
+    seg = np.linalg.norm(np.diff(m, axis=0), axis=1).max()
+    gaps = np.min(np.linalg.norm(br.points[:, None, :] - m[None, ::2, :], axis=2), axis=1)
+    assert gaps.max() < 2 * seg
+    fb = fit_rolling_ball(quads, 0.6, (1, 1), br, 1e-6)
+    _check(fb, quads, 0.6, (1, 1), 1e-6)
+
+
+def _tee_radius_limit() -> float:
+    """The tee's spine x = a cos f, y = a sin f, z = sqrt(b^2 - a^2 sin^2 f) (a = 3 + r, b = 5 + r)
+    is most curved at f = pi/2, where kappa^2 = 1 / (b^2 - a^2) + 1 / a^2: the radius with
+    r kappa = 1 there."""
+    from scipy.optimize import brentq
+
+    return brentq(lambda r: r * r * (1.0 / (16.0 + 4.0 * r) + 1.0 / (3.0 + r) ** 2) - 1.0, 1.0, 10.0, xtol=1e-15)
+
+
+def _tee_max_curvature(r: float) -> float:
+    """max over f of the curvature |x' x x''| / |x'|^3 of the parametrisation above (dense scan)."""
+    a, b = 3.0 + r, 5.0 + r
+    f = np.linspace(0.0, 2.0 * np.pi, 20001)
+    s, c = np.sin(f), np.cos(f)
+    z = np.sqrt(b * b - a * a * s * s)
+    zp = -a * a * s * c / z
+    zpp = -(a * a * (c * c - s * s) * z - a * a * s * c * zp) / z ** 2
+    d1 = np.stack([-a * s, a * c, zp], axis=-1)
+    d2 = np.stack([-a * c, -a * s, zpp], axis=-1)
+    return float(np.max(np.linalg.norm(np.cross(d1, d2), axis=-1) / np.linalg.norm(d1, axis=-1) ** 3))
+
+
+def test_general_max_radius_tee_is_the_analytic_curvature_limit():
+    ref = _tee_radius_limit()
+    assert ref * _tee_max_curvature(ref) == pytest.approx(1.0, abs=1e-9)  # f = pi/2 is the maximum
+    limit = general_max_radius(TEE, (1, 1), BOX, start=1.0)
+    assert limit == pytest.approx(ref, rel=1e-6)
+    assert general_max_radius(TEE, (1, 1), BOX, start=8.0) == pytest.approx(ref, rel=1e-6)  # from above
+
+
+def test_tee_limit_brute_force():
+    limit = general_max_radius(TEE, (1, 1), BOX, start=1.0)
+    assert general_feasibility(TEE, 1.01 * limit, (1, 1), BOX).reason == "curvature"
+    ok = general_feasibility(TEE, 0.99 * limit, (1, 1), BOX)
+    assert ok.reason == "" and -0.02 < ok.margin < 0.0 and len(ok.branches) == 2
+    r = 0.99 * limit
+    for br in _branches(TEE, r, (1, 1)):
+        fb = fit_rolling_ball(TEE, r, (1, 1), br, 1e-6)
+        _check(fb, TEE, r, (1, 1), 1e-6)
+
+
+def test_general_max_radius_torus_offset_limit():
+    # ball outside a torus (R 5, r 1.5) and a tilted cone: the offset torus stays a ring torus
+    # only up to radius R - r = 3.5, before any curvature or arc limit
+    quads = (Cone((0.3, 0.2, 9), (0.05, 0.05, -1), 0.45), Torus((0, 0, 0), (0, 0, 1), 5.0, 1.5))
+    box = ((-12.0,) * 3, (12.0,) * 3)
+    assert general_max_radius(quads, (1, 1), box, start=0.4) == pytest.approx(3.5, rel=1e-6)
+    assert general_feasibility(quads, 3.5 * (1 + 1e-5), (1, 1), box).reason == "offset"
+
+
+def test_general_feasibility_reasons_and_bad_input():
+    quads = (Sphere((0, 0, 0), 2.0), Cylinder((0, 0, 0), (0, 0.3, 1), 1.0))
+    assert general_feasibility(quads, 2.5, (-1, 1), BOX).reason == "offset"  # ball inside the sphere
+    far = (Sphere((0, 0, 0), 1.0), Sphere((20, 0, 0), 1.0))
+    assert general_feasibility(far, 1.0, (1, 1), BOX).reason == "no contact"
+    with pytest.raises(BadInputError, match="start"):
+        general_max_radius(TEE, (1, 1), BOX, start=-1.0)
+    with pytest.raises(BadInputError, match="ball_side"):
+        general_max_radius(TEE, (1, 0), BOX)
+    with pytest.raises(BadInputError, match="radius"):
+        general_feasibility(TEE, float("nan"), (1, 1), BOX)
+    with pytest.raises(BadInputError, match="Quadric"):
+        general_feasibility((TEE[0], "plane"), 1.0, (1, 1), BOX)
+    with pytest.raises(BadInputError, match="bounds"):
+        general_max_radius(TEE, (1, 1), ((0, 0, 0), (1, -1, 1)))
+
+
+def test_general_max_radius_curvature_limit_on_tilted_tori():
+    # no closed form here: at 0.99 of the limit the blend fits, and the curvature the predicate
+    # binds on is that of the fitted spine B-spline (its own derivatives, not the predicate's
+    # finite differences of the offsets' normals)
+    quads = (Torus((0, 0, 0), (0, 0, 1), 5.0, 1.5), Torus((1.0, 0.5, 0.3), (1, 0.2, 0.1), 4.0, 1.2))
+    box = ((-12.0,) * 3, (12.0,) * 3)
+    limit = general_max_radius(quads, (1, 1), box, start=0.4)
+    assert general_feasibility(quads, 1.01 * limit, (1, 1), box).reason == "curvature"
+    r = 0.99 * limit
+    res = general_feasibility(quads, r, (1, 1), box)
+    assert res.reason == "" and len(res.branches) == 2
+    t = np.linspace(0.0, 1.0, 20001)
+    worst = 0.0
+    for br in res.branches:
+        fb = fit_rolling_ball(quads, r, (1, 1), br, 1e-6)
+        d = fb.spine.derivatives(t, 2)
+        kappa = np.linalg.norm(np.cross(d[1], d[2]), axis=-1) / np.linalg.norm(d[1], axis=-1) ** 3
+        worst = max(worst, r * float(kappa.max()))
+    assert 0.98 < worst < 1.0
+    assert worst == pytest.approx(1.0 + res.margin, abs=1e-5)
