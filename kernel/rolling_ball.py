@@ -867,11 +867,16 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
     """The largest radius for which the exact (revolution or extrusion) blend exists in ``bounds``
     without self-intersection, by bisection on the feasibility predicate (module docstring), to
     1e-12 relative.  None when no limit is found up to 1e6 times the model scale (or the size of
-    the bounds).  Only for the exact configurations; the general case raises UnsupportedError."""
+    the bounds).  The general configuration delegates to :func:`kernel.blend_fit.general_max_radius`
+    (to 1e-6 relative, inside ``bounds``)."""
     (q0, q1), _, sides, _ = _check_inputs(quadrics, 1.0, ball_side, 1.0)
     config = classify(q0, q1, start, sides)
     if config == "general":
-        raise UnsupportedError("max_radius is computed for the exact (coaxial or extrusion) configurations only")
+        from .blend_fit import general_max_radius
+
+        if bounds is None:
+            raise BadInputError("the largest radius of a general blend is searched inside 'bounds'; give them")
+        return general_max_radius((q0, q1), sides, _check_bounds(bounds), near, start=start)
     box = _check_bounds(bounds)
     nearp = None if near is None else np.asarray(near, dtype=float)
 
@@ -931,7 +936,7 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     box = _check_bounds(bounds)
     config = classify(q0, q1, radius, sides)
     if config == "general":
-        return _general_blend((q0, q1), radius, sides, box, near, tolerance)
+        return _general_blend((q0, q1), radius, sides, box, near, tolerance, with_max_radius)
     if config == "conic":
         spines = [(sp, _conic_reason((q0, q1), radius, sides, sp, box)) for sp in _conic_spines((q0, q1), radius, sides, box)]
         if any(why == "unbounded" for _, why in spines):
@@ -1030,16 +1035,26 @@ def _variable_blend(quadrics, law, ball_side, bounds, near, law_start, tolerance
                             {"law_domain": [0.0, 1.0]})
 
 
-def _general_blend(quadrics, radius, sides, box, near, tolerance) -> RollingBallBlend:
-    """The general configuration: spine traced, blend fitted with a certificate."""
-    try:
-        from .blend_fit import fit_rolling_ball
-        from .offset_intersection import trace_offset_intersection
-    except ImportError:  # pragma: no cover - the modules are part of the package
-        raise UnsupportedError("the general rolling-ball blend is not available") from None
+def _general_blend(quadrics, radius, sides, box, near, tolerance, with_max_radius=True) -> RollingBallBlend:
+    """The general configuration: spine traced, blend fitted with a certificate; the largest feasible
+    radius by :func:`kernel.blend_fit.general_max_radius` (the pipe condition r * curvature < 1 on the
+    traced spine, arcs below a half turn, the offsets meeting in the bounds)."""
+    from .blend_fit import fit_rolling_ball, general_feasibility, general_max_radius
+    from .offset_intersection import trace_offset_intersection
+
     if box is None:
         raise BadInputError("the general rolling-ball blend needs 'bounds' (the spine is traced inside them)")
     q0, q1 = quadrics
+    why = general_feasibility((q0, q1), radius, sides, box, near).reason
+    if why:
+        limit = general_max_radius((q0, q1), sides, box, near, start=radius)
+        if limit is not None and 0.0 < limit < radius:
+            raise RadiusTooLargeError(
+                f"radius {radius:g} is too large for the blend of {_describe(q0)} and {_describe(q1)} with "
+                f"ball_side {list(sides)} ({why}); the largest feasible radius is {limit:.12g}", limit=limit)
+        if why in ("no contact", "offset"):
+            raise NoContactError(f"the offsets of {_describe(q0)} and {_describe(q1)} by {radius:g} (ball_side "
+                                 f"{list(sides)}) do not meet inside the bounds ({why})")
     try:
         offsets = (q0.offset(sides[0] * radius), q1.offset(sides[1] * radius))
     except ValueError as exc:
@@ -1054,4 +1069,5 @@ def _general_blend(quadrics, radius, sides, box, near, tolerance) -> RollingBall
         certs.append(fit.certificate)
     cert = Certificate(tolerance, max(c.bound for c in certs), max(c.measured for c in certs),
                        sum(c.samples for c in certs), certs[0].method).require()
-    return RollingBallBlend(tuple(faces), cert, "general", radius, sides, None, {})
+    limit = general_max_radius((q0, q1), sides, box, near, start=radius) if with_max_radius else None
+    return RollingBallBlend(tuple(faces), cert, "general", radius, sides, limit, {})

@@ -374,3 +374,24 @@ def test_pcurves_map_onto_the_contact_curves(case):
             dev = np.max(np.linalg.norm(on_surface - contact.evaluate(t), axis=1))
             assert dev <= (1e-13 * 10 if isinstance(q[k], Plane) else 1e-10 * 5)
             assert face.pcurve_deviation[k] <= 1e-10 * 5
+
+
+def test_general_blend_reports_its_radius_limit_and_names_it_when_exceeded():
+    # the pipe tee R5 x R3 (ball outside both): the limit is where r * (largest spine curvature) = 1; the
+    # blend helper derived it as the root of r^2 (1 / (16 + 4 r) + 1 / (3 + r)^2) = 1 (curvature largest at
+    # theta = pi / 2); here it is checked against that equation, solved independently by bisection
+    def g(r):
+        return r * r * (1.0 / (16.0 + 4.0 * r) + 1.0 / (3.0 + r) ** 2) - 1.0
+    lo, hi = 1.0, 10.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(mid) < 0 else (lo, mid)
+    q = (Cylinder((0, 0, 0), (1, 0, 0), 5.0), Cylinder((0, 0, 0), (0, 0, 1), 3.0))
+    box = ((-20, -20, 0), (20, 20, 20))
+    blend = rolling_ball_blend(q, 1.0, (1, 1), bounds=box)
+    assert blend.configuration == "general"
+    assert blend.max_radius == pytest.approx(lo, rel=1e-5)
+    with pytest.raises(RadiusTooLargeError) as err:
+        rolling_ball_blend(q, 1.05 * lo, (1, 1), bounds=box)
+    assert err.value.limit == pytest.approx(lo, rel=1e-5)
+    assert "largest feasible radius" in str(err.value)
