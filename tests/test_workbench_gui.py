@@ -219,6 +219,88 @@ def run_erbs_tools(mw):
     FreeCADGui.SendMsgToActiveView("ViewFit")
 
 
+BLEND_COMMANDS = ["BlendSpline_RollingBall", "BlendSpline_MaxRadius"]
+
+
+def blend_states():
+    from freecad_blendspline.gui.blend import COMMANDS
+    return {name: bool(COMMANDS[name].IsActive()) for name in BLEND_COMMANDS}
+
+
+def select_many(pairs):
+    FreeCADGui.Selection.clearSelection()
+    for obj, sub in pairs:
+        FreeCADGui.Selection.addSelection(obj, sub)
+    QtGui.QApplication.processEvents()
+
+
+def run_blend_tools(doc):
+    """The rolling-ball commands: registration, IsActive against the selection, the task panel."""
+    stage("blend_commands")
+    registered = set(FreeCADGui.listCommands())
+    R["blend_registered"] = {name: name in registered for name in BLEND_COMMANDS}
+    R["blend_pixmaps"] = {name: FreeCADGui.Command.get(name).getInfo().get("pixmap") for name in BLEND_COMMANDS}
+    outer = doc.addObject("Part::Cylinder", "CupOuter")
+    outer.Radius, outer.Height = 12.0, 12.0
+    inner = doc.addObject("Part::Cylinder", "CupCavity")
+    inner.Radius, inner.Height = 10.0, 12.0
+    inner.Placement.Base = FreeCAD.Vector(0, 0, 2)
+    cup = doc.addObject("Part::Cut", "Cup")
+    cup.Base, cup.Tool = outer, inner
+    cup.Placement.Base = FreeCAD.Vector(0, -30, 0)
+    doc.recompute()
+    faces = cup.Shape.Faces
+    bottom = [f"Face{i + 1}" for i, f in enumerate(faces) if f.Surface.TypeId == "Part::GeomPlane"
+              and abs(f.CenterOfMass.z - 2) < 1e-9][0]
+    wall = [f"Face{i + 1}" for i, f in enumerate(faces) if f.Surface.TypeId == "Part::GeomCylinder"
+            and abs(f.Surface.Radius - 10) < 1e-9][0]
+    rim = [f"Edge{i + 1}" for i, e in enumerate(cup.Shape.Edges) if e.Curve.TypeId == "Part::GeomCircle"
+           and abs(e.Curve.Radius - 10) < 1e-9 and abs(e.Curve.Center.z - 2) < 1e-9][0]
+    curve = doc.getObject("ErbsCurve")
+    st = R["blend_states"] = {}
+    select()
+    st["nothing"] = blend_states()
+    select(cup)
+    st["object"] = blend_states()
+    select(cup, bottom)
+    st["one_face"] = blend_states()
+    select_many([(cup, bottom), (cup, wall)])
+    st["two_faces"] = blend_states()
+    select(cup, rim)
+    st["quadric_edge"] = blend_states()
+    select(curve, "Edge1")  # an edge that bounds no face
+    st["free_edge"] = blend_states()
+
+    stage("blend_panel")
+    select_many([(cup, bottom), (cup, wall)])
+    FreeCADGui.runCommand("BlendSpline_RollingBall")
+    QtGui.QApplication.processEvents()
+    from freecad_blendspline.gui import blend
+    panel = blend.ACTIVE
+    p = R["blend_panel"] = {"open": FreeCADGui.Control.activeDialog(), "found": panel is not None}
+    before = sorted(o.Name for o in doc.Objects)
+    panel.radius.setText("6")  # the cup's limit is its cavity radius / 2 = 5: must fail
+    p["bad_accept"] = panel.accept()
+    p["bad_status"] = panel.status.text()
+    p["open_after_bad"] = FreeCADGui.Control.activeDialog()
+    p["objects_intact"] = sorted(o.Name for o in doc.Objects) == before
+    p["others_valid"] = all("Invalid" not in o.State for o in doc.Objects)
+    panel.radius.setText("2")
+    p["good_accept"] = panel.accept()
+    p["open_after_good"] = FreeCADGui.Control.activeDialog()
+    made = [o for o in doc.Objects if o.Name not in before]
+    p["created"] = [o.Name for o in made]
+    if made:
+        b = made[0]
+        p["feature"] = {"state": b.State, "radius": b.Radius, "exact": b.Exact, "kinds": list(b.FaceKinds),
+                        "max_radius": b.MaxRadius, "valid": b.Shape.isValid(),
+                        "icon": b.ViewObject.Proxy.getIcon() if b.ViewObject.Proxy else None}
+    from freecad_blendspline.gui.blend import max_feasible_radius
+    p["max_radius"] = max_feasible_radius([(cup, rim)])[0]
+    select()
+    FreeCADGui.SendMsgToActiveView("ViewFit")
+
+
 def screenshot(mw, path):
     """The main window (QWidget.grab), with the 3D view drawn in: grab() does not read the OpenGL
     framebuffer under Xvfb, so the view is rendered offscreen (View3DInventor.saveImage) and painted in."""
@@ -275,6 +357,7 @@ def run():
         FreeCADGui.runCommand("BlendSpline_About")
 
         run_erbs_tools(mw)
+        run_blend_tools(FreeCAD.ActiveDocument)
 
         stage("screenshot")
         if SHOT:
@@ -426,7 +509,7 @@ def test_about_command_and_menu(gui_run: dict) -> None:
     assert "BlendSpline" in r["menus"], r["menus"]
     assert "BlendSpline" in r["workbench_menus"], r["workbench_menus"]
     assert r["blendspline_menu"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check", "",
-                                     "About BlendSpline"]
+                                     "Rolling-ball blend", "Max radius", "", "About BlendSpline"]
     # exactly one modal dialog: the About box, opened by the command; none from a failure anywhere else
     dialogs = r["dialogs"]
     assert [(d["stage"], d["title"]) for d in dialogs] == [("run_about", "About BlendSpline")], dialogs
@@ -434,6 +517,8 @@ def test_about_command_and_menu(gui_run: dict) -> None:
 
 
 EXPECTED_EXCEPTION = "kernel.errors.ToleranceUnreachableError'>: requested tolerance 1e-16 not met"
+#: the probe's deliberately too large rolling-ball radius (6 in a cup whose limit is 5)
+EXPECTED_BLEND_EXCEPTION = "kernel.errors.RadiusTooLargeError'>: "
 
 
 def traceback_blocks(text: str) -> list[list[str]]:
@@ -454,12 +539,14 @@ def traceback_blocks(text: str) -> list[list[str]]:
 
 def unexpected_tracebacks(text: str) -> list[list[str]]:
     """Tracebacks other than FreeCAD's report of the probe's deliberately failing Convert feature."""
-    return [b for b in traceback_blocks(text) if EXPECTED_EXCEPTION not in b[-1]]
+    return [b for b in traceback_blocks(text)
+            if EXPECTED_EXCEPTION not in b[-1] and not (EXPECTED_BLEND_EXCEPTION in b[-1] and "radius 6" in b[-1])]
 
 
 def test_no_python_errors_reported(gui_run: dict) -> None:
     """No traceback anywhere, no warning that names BlendSpline, and in FreeCAD's report only the errors of
-    the one failure the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16)."""
+    the two failures the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16, the
+    rolling-ball panel's radius 6 above the cup's limit 5)."""
     streams = {"stdout": gui_run["stdout"], "stderr": gui_run["stderr"], "log": gui_run["log"]}
     # FreeCAD 0.20 reports a failing Python feature's exception with its traceback: only that one is expected
     tracebacks = [name for name, s in streams.items() if unexpected_tracebacks(s)]
@@ -468,10 +555,13 @@ def test_no_python_errors_reported(gui_run: dict) -> None:
     errors = [line for line in log_lines if line.startswith("Err:")]
     in_traceback = {line for block in traceback_blocks(gui_run["log"]) for line in block}
     expected = {"Err: Recompute failed! Please check report view."}  # FreeCAD's own note on that failure
-    unexpected = [line for line in errors if "1e-16" not in line and line not in in_traceback | expected]
+    unexpected = [line for line in errors if "1e-16" not in line and "largest feasible radius is 5" not in line
+                  and line not in in_traceback | expected]
     assert not unexpected, "\n".join(unexpected) + gui_run["context"]
     # the provoked failure is in the Report view, from the feature and from the panel
     assert any("Convert to NURBS failed" in line and "1e-16" in line for line in errors), errors
+    assert any("Rolling-ball blend failed" in line and "largest feasible radius is 5" in line
+               for line in errors), errors
     warnings = [line for line in log_lines if line.startswith("Wrn:") and "blendspline" in line.lower()]
     assert not warnings, "\n".join(warnings)
 
@@ -489,7 +579,8 @@ def test_erbs_commands_registered_with_icons(gui_run: dict, repo_root: Path) -> 
         path = Path(pixmap)
         assert path.is_file() and path.suffix == ".svg" and path.resolve().is_relative_to(repo_root), (name, pixmap)
     assert len(set(r["erbs_pixmaps"].values())) == len(ERBS_COMMANDS)  # one icon per command
-    assert r["blendspline_toolbar"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check"]
+    assert r["blendspline_toolbar"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check", "",
+                                        "Rolling-ball blend", "Max radius"]
 
 
 def test_is_active_follows_the_selection(gui_run: dict) -> None:
@@ -550,3 +641,37 @@ def test_screenshot_written(gui_run: dict) -> None:
     assert r.get("screenshot") is True, gui_run["context"]
     shot = gui_run["screenshot"]
     assert shot.is_file() and shot.stat().st_size > 10_000
+
+
+# ------------------------------------------------------------------------------------- rolling-ball tools
+
+BLEND_COMMANDS = ["BlendSpline_RollingBall", "BlendSpline_MaxRadius"]
+
+
+def test_blend_commands_registered_and_active(gui_run: dict, repo_root: Path) -> None:
+    r = gui_run["result"] or {}
+    assert r.get("blend_registered") == {name: True for name in BLEND_COMMANDS}, gui_run["context"]
+    names = {Path(p).name for p in r["blend_pixmaps"].values()}
+    assert names == {"BlendSplineRollingBall.svg", "BlendSplineMaxRadius.svg"}
+    assert all(Path(p).is_file() and Path(p).resolve().is_relative_to(repo_root) for p in r["blend_pixmaps"].values())
+    st = r["blend_states"]
+    ball, limit = BLEND_COMMANDS
+    assert st["nothing"] == st["object"] == st["one_face"] == st["free_edge"] == {ball: False, limit: False}, st
+    assert st["two_faces"] == {ball: True, limit: True}, st
+    assert st["quadric_edge"] == {ball: False, limit: True}, st
+
+
+def test_rolling_ball_task_panel(gui_run: dict) -> None:
+    p = (gui_run["result"] or {}).get("blend_panel")
+    assert p is not None, gui_run["context"]
+    assert p["open"] and p["found"]
+    # radius 6 in the cup (limit 5): the panel stays open, gives the reason and the limit, the document is intact
+    assert p["bad_accept"] is False and p["open_after_bad"]
+    assert "Failed" in p["bad_status"] and "largest feasible radius is 5" in p["bad_status"], p["bad_status"]
+    assert p["objects_intact"] and p["others_valid"]
+    assert p["good_accept"] is True and not p["open_after_good"] and len(p["created"]) == 1
+    f = p["feature"]
+    assert f["state"] == ["Up-to-date"] and f["radius"] == 2.0 and f["exact"] and f["kinds"] == ["torus"]
+    assert abs(f["max_radius"] - 5.0) < 1e-9 and f["valid"]
+    assert Path(f["icon"]).name == "BlendSplineRollingBall.svg"
+    assert abs(p["max_radius"] - 5.0) < 1e-9

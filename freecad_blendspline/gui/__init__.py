@@ -9,15 +9,18 @@ Geometry never lives here: a feature's `execute` calls the kernel and a backend,
 import os
 
 #: modules under freecad_blendspline.gui that register commands when imported
-COMMAND_MODULES = ("about", "commands")
+COMMAND_MODULES = ("about", "commands", "blend")
 
 #: the ERBS / conversion tools (freecad_blendspline.gui.commands)
 ERBS_COMMANDS: list[str] = ["BlendSpline_ErbsCurve", "BlendSpline_ErbsSurface", "BlendSpline_ConvertToNurbs",
                             "BlendSpline_DeviationCheck"]
 
+#: the rolling-ball tools (freecad_blendspline.gui.blend)
+BLEND_COMMANDS: list[str] = ["BlendSpline_RollingBall", "BlendSpline_MaxRadius"]
+
 #: command names shown in the workbench's toolbar and menu, in order ("Separator" draws a line)
-TOOLBAR_COMMANDS: list[str] = list(ERBS_COMMANDS)
-MENU_COMMANDS: list[str] = ERBS_COMMANDS + ["Separator", "BlendSpline_About"]
+TOOLBAR_COMMANDS: list[str] = ERBS_COMMANDS + ["Separator"] + BLEND_COMMANDS
+MENU_COMMANDS: list[str] = ERBS_COMMANDS + ["Separator"] + BLEND_COMMANDS + ["Separator", "BlendSpline_About"]
 
 #: the Mod folder, i.e. the repository root holding InitGui.py, package.xml and resources/
 MOD_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
