@@ -8,6 +8,7 @@
    cannot be found or imported, the whole run stops with an error: FreeCAD tests are never skipped.
    It does not import FreeCAD into the test process itself; tests that need it do `import FreeCAD`.
 3. Fixture `repo_root`: the repository root (a pathlib.Path).
+4. One-line summaries recorded by tests (user property "summary", e.g. the fuzz run) are printed at the end.
 """
 
 from __future__ import annotations
@@ -94,3 +95,13 @@ def pytest_report_header(config: pytest.Config) -> str | None:
 def repo_root() -> Path:
     """The repository root (the checkout under test, also the FreeCAD Mod folder)."""
     return REPO_ROOT
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """Print the one-line summaries tests record as the user property "summary" (the fuzz run's tally),
+    also from xdist workers (their reports carry user_properties to the controller)."""
+    for key in ("passed", "failed"):
+        for rep in terminalreporter.stats.get(key, []):
+            for name, value in getattr(rep, "user_properties", []):
+                if name == "summary":
+                    terminalreporter.write_line(str(value))
