@@ -41,6 +41,8 @@ export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_ROOT_USER_ACTION := ignore
 export PIP_NO_INPUT := 1
 export DEBIAN_FRONTEND := noninteractive
+# small dense solves are much slower with threaded BLAS on a shared 2-core machine (and pytest runs 2 workers)
+export OPENBLAS_NUM_THREADS ?= 1
 
 # $(call apt_ensure,PACKAGES): install the PACKAGES that are not installed (apt-get update first, unless
 # the package lists are less than an hour old); without root, stop and name the packages to install.
