@@ -59,6 +59,7 @@ from .quadrics import default_x_direction
 
 __all__ = [
     "CanalSurface",
+    "dupin_cyclide",
     "canal_arc_surface",
     "canal_from_touching_curve",
     "canal_surface",
@@ -914,3 +915,65 @@ def canal_surface(spine: NurbsCurve, radius: float | NurbsCurve, tolerance: floa
     frame = _touching_frame(canal, touching) if touching is not None else None
     surf, cert = _approximate(canal, arc_t, float(tolerance), frame)
     return [surf], cert
+
+
+# --------------------------------------------------------------------------- Dupin cyclides
+
+
+def dupin_cyclide(a: float, c: float, mu: float, theta_range: Sequence[float] = (0.0, 2 * math.pi),
+                  psi_range: Sequence[float] = (0.0, 2 * math.pi), frame: Any = None,
+                  max_arc: float = math.pi / 3) -> NurbsSurface:
+    """An exact rational biquadratic patch of the Dupin ring cyclide (canal_digest.md F.3):
+
+    with ``c < mu < a``, ``b^2 = a^2 - c^2`` and ``D = a - c cos(theta) cos(psi)``,
+    ``x = (mu (c - a cos theta cos psi) + b^2 cos theta) / D``, ``y = b sin theta (a - mu cos psi) / D``,
+    ``z = b sin psi (c cos theta - mu) / D``; it satisfies
+    ``(x^2 + y^2 + z^2 - mu^2 + b^2)^2 = 4 (a x - c mu)^2 + 4 b^2 y^2`` and is a canal surface in two
+    ways (the theta-spheres are centred at ``(a cos theta, b sin theta, 0)`` with radius
+    ``|mu - c cos theta|``).
+
+    Every homogeneous coordinate (numerators and D) is a bilinear form in ``(1, cos theta, sin theta)``
+    and ``(1, cos psi, sin psi)``, so substituting the exact rational quadratic circle arcs
+    (:func:`kernel.quadrics.circle_arc_nurbs`, arcs of at most ``max_arc``) in both directions gives
+    the patch exactly, degree (2, 2), u = theta and v = psi at the knots (the rational parameters of
+    the arcs between them).  The arcs are subdivided until every weight is positive.  ``frame``: a
+    :class:`kernel.quadrics.Frame` placing the cyclide (default: the world axes).
+    """
+    from .quadrics import Frame, circle_arc_nurbs
+
+    for name, value in (("a", a), ("c", c), ("mu", mu)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise BadInputError(f"{name} must be a finite number, got {value!r}")
+    if not 0.0 <= c < mu < a:
+        raise BadInputError(f"a ring cyclide needs 0 <= c < mu < a, got a = {a}, c = {c}, mu = {mu}")
+    frame = Frame() if frame is None else frame
+    b2 = a * a - c * c
+    b = math.sqrt(b2)
+    # coefficient tensor T[k, i, j]: coordinate k (x, y, z, D) of the bilinear form in
+    # (1, cos t, sin t)_i (1, cos p, sin p)_j
+    t = np.zeros((4, 3, 3))
+    t[0, 0, 0] = mu * c
+    t[0, 1, 1] = -mu * a
+    t[0, 1, 0] = b2
+    t[1, 2, 0] = b * a
+    t[1, 2, 1] = -b * mu
+    t[2, 1, 2] = b * c
+    t[2, 0, 2] = -b * mu
+    t[3, 0, 0] = a
+    t[3, 1, 1] = -c
+    arc = max_arc
+    for _ in range(12):
+        ath = circle_arc_nurbs(float(theta_range[0]), float(theta_range[1]), arc)
+        aps = circle_arc_nurbs(float(psi_range[0]), float(psi_range[1]), arc)
+        ht = np.column_stack([ath.weights, ath.poles * ath.weights[:, None]])  # (w, w cos, w sin)
+        hp = np.column_stack([aps.weights, aps.poles * aps.weights[:, None]])
+        hom = np.einsum("kij,ui,vj->uvk", t, ht, hp)
+        if np.all(hom[..., 3] > 0.0):
+            break
+        arc *= 0.5
+    else:  # pragma: no cover - D > 0 on the torus of parameters makes fine arcs positive
+        raise UnsupportedError("no positive-weight rational form of this cyclide patch was found")
+    w = hom[..., 3]
+    local = hom[..., :3] / w[..., None]
+    poles = frame.to_world(local)
+    return NurbsSurface((2, 2), ath.knots, ath.mults, aps.knots, aps.mults, poles, w, (False, False))

@@ -474,3 +474,55 @@ def test_torus_by_the_rotation_formula_from_a_touching_curve():
     (a, b), (c0, d0) = s.domain
     x = s.evaluate(*np.meshgrid(np.linspace(a, b, 31), np.linspace(c0, d0, 31), indexing="ij"))
     assert np.abs(torus.signed_distance(x)).max() < 1e-12
+
+
+# --------------------------------------------------------------------------- Dupin cyclides
+
+
+@pytest.mark.parametrize("a, c, mu, th, ps", [
+    (5.0, 2.0, 3.0, (0.0, 2 * math.pi), (0.0, 2 * math.pi)),
+    (4.0, 3.5, 3.7, (0.3, 2.5), (-1.0, 1.7)),
+    (6.0, 0.0, 2.0, (0.0, 2 * math.pi), (0.0, math.pi)),   # c = 0: a torus
+])
+def test_dupin_cyclide_patch_is_exact(a, c, mu, th, ps):
+    from kernel.canal import dupin_cyclide
+
+    surf = dupin_cyclide(a, c, mu, th, ps)
+    assert surf.degree == (2, 2) and surf.weights.min() > 0
+    (u0, u1), (v0, v1) = surf.domain
+    uu, vv = np.meshgrid(np.linspace(u0, u1, 41), np.linspace(v0, v1, 37), indexing="ij")
+    x, y, z = np.moveaxis(surf.evaluate(uu, vv), -1, 0)
+    b2 = a * a - c * c
+    # the implicit quartic (digest F.3), relative to its size
+    lhs = (x * x + y * y + z * z - mu * mu + b2) ** 2
+    rhs = 4 * (a * x - c * mu) ** 2 + 4 * b2 * y * y
+    assert np.max(np.abs(lhs - rhs)) <= 1e-12 * np.max(rhs)
+    # at the knots the parameters are the angles: compare with the closed form
+    tk, pk = np.meshgrid(surf.knots_u, surf.knots_v, indexing="ij")
+    D = a - c * np.cos(tk) * np.cos(pk)
+    b = math.sqrt(b2)
+    ref = np.stack([(mu * (c - a * np.cos(tk) * np.cos(pk)) + b2 * np.cos(tk)) / D,
+                    b * np.sin(tk) * (a - mu * np.cos(pk)) / D, b * np.sin(pk) * (c * np.cos(tk) - mu) / D], -1)
+    assert np.max(np.abs(surf.evaluate(tk, pk) - ref)) <= 1e-12 * a
+    # a canal surface: each theta-isoline (u fixed at a knot = theta) lies on the sphere centred at
+    # (a cos theta, b sin theta, 0) with radius |mu - c cos theta|
+    for theta in surf.knots_u:
+        pts = surf.evaluate(np.full(50, theta), np.linspace(v0, v1, 50))
+        centre = np.array([a * math.cos(theta), b * math.sin(theta), 0.0])
+        assert np.max(np.abs(np.linalg.norm(pts - centre, axis=1) - abs(mu - c * math.cos(theta)))) <= 1e-12 * a
+
+
+def test_dupin_cyclide_matches_occ_and_rejects_bad_parameters():
+    from freecad_blendspline.backends import get_backend
+    from kernel.canal import dupin_cyclide
+    from kernel.quadrics import Frame
+
+    surf = dupin_cyclide(5.0, 2.0, 3.0, frame=Frame((1, 2, 3), (0, 1, 1)))
+    ocp = get_backend("ocp")
+    (u0, u1), (v0, v1) = surf.domain
+    u, v = np.meshgrid(np.linspace(u0, u1, 13), np.linspace(v0, v1, 11), indexing="ij")
+    occ = ocp.evaluate_surface(ocp.surface_to_native(surf), u.ravel(), v.ravel())
+    assert np.max(np.abs(occ - surf.evaluate(u, v).reshape(-1, 3))) <= 1e-12 * 10
+    for args in ((5.0, 3.0, 2.0), (5.0, 2.0, 6.0), (float("nan"), 1.0, 2.0)):
+        with pytest.raises(BadInputError):
+            dupin_cyclide(*args)
