@@ -18,6 +18,12 @@ Classification (canal_digest.md F.3), tried in this order:
 * **common direction of extrusion**: two planes, a plane and a cylinder whose axis is parallel to it,
   two cylinders with parallel axes.  In a cross-section the offsets are lines and circles; each
   intersection point is a spine line and the blend is the **exact cylinder** of radius R.
+* **conic spine**: an oblique plane with a cylinder or cone (the spine is the conic plane n offset),
+  and cylinders/cones whose axes meet at a point o and whose offsets touch one sphere about o
+  (equal-offset cylinders with intersecting axes, a cone tangent to a cylinder's sphere, ...): then
+  the offsets meet in two plane conics (F.3).  The blend is the **exact rational pipe** of the F.2(b)
+  arcs between the contact curves, which are rational in the conic's parameter (when its degree
+  would exceed OCC's 25, e.g. two cones, the general case below is used instead).
 * otherwise the **general case**: the spine is traced numerically and the blend fitted with a
   certificate (:mod:`kernel.offset_intersection`, :mod:`kernel.blend_fit`).
 
@@ -250,9 +256,10 @@ def common_direction(q0: Quadric, q1: Quadric) -> np.ndarray | None:
 
 
 def classify(q0: Quadric, q1: Quadric, radius: float | None = None, ball_side: Sequence[int] = (1, 1)) -> str:
-    """'revolution', 'extrusion', 'conic' or 'general' (see the module docstring).  Two cylinders
-    with intersecting axes are 'conic' only when their offsets have equal radii, which depends on
-    ``radius`` and ``ball_side`` (without a radius they are 'general')."""
+    """'revolution', 'extrusion', 'conic' or 'general' (see the module docstring).  Cylinders and
+    cones with intersecting axes are 'conic' only when their offsets touch one sphere about that point
+    (equal-offset cylinders, or a cone tangent to the cylinder's sphere...), which depends on ``radius``
+    and ``ball_side`` (without a radius they are 'general')."""
     if common_axis(q0, q1) is not None:
         return "revolution"
     if common_direction(q0, q1) is not None:
@@ -260,13 +267,8 @@ def classify(q0: Quadric, q1: Quadric, radius: float | None = None, ball_side: S
     kinds = {type(q0), type(q1)}
     if Plane in kinds and (Cylinder in kinds or Cone in kinds):
         return "conic"
-    if kinds == {Cylinder} and radius is not None:
-        r0, r1 = q0.radius + ball_side[0] * radius, q1.radius + ball_side[1] * radius
-        if r0 > 0 and abs(r0 - r1) <= 1e-12 * max(r0, r1):
-            w = q1.frame.origin - q0.frame.origin
-            c = np.cross(q0.frame.z_dir, q1.frame.z_dir)
-            if abs(float(w @ c)) / float(np.linalg.norm(c)) <= _REL_EPS * max(_scale(q0), _scale(q1)):
-                return "conic"
+    if kinds <= {Cylinder, Cone} and radius is not None and _common_sphere_planes((q0, q1), radius, ball_side):
+        return "conic"
     return "general"
 
 
@@ -570,7 +572,7 @@ def _cylinder_faces(quadrics, radius, sides, sp: _Spine, bounds) -> list[BlendFa
 class _ConicSpine:
     """A spine that is a conic: ``m(theta) = num @ T / den @ T`` with ``T = (cos, sin, 1)`` and
     ``den @ T > 0`` on ``intervals``; ``normals[k]`` gives the unit normal of quadric k at the
-    contact point as ``("const", n)`` or ``("trig", N)`` (``n = N @ T``), so the contact point is
+    contact point as ``(N, ell)``: ``n = N @ T / ell @ T`` (see :func:`_normal_on_spine`), so the contact point is
     ``c_k = m - ball_side[k] R n_k`` (F.2 table), rational in theta."""
     num: np.ndarray
     den: np.ndarray
@@ -597,9 +599,36 @@ def _conic_point_derivatives(sp: _ConicSpine, theta: np.ndarray) -> tuple[np.nda
 
 
 def _conic_normal(kind_n: tuple, theta: np.ndarray) -> np.ndarray:
-    if kind_n[0] == "const":
-        return np.broadcast_to(kind_n[1], np.shape(theta) + (3,))
-    return _trig(theta) @ kind_n[1].T
+    big_n, ell = kind_n
+    t = _trig(theta)
+    return (t @ big_n.T) / (t @ ell)[..., None]
+
+
+def _normal_on_spine(q: Quadric, side: int, radius: float, num: np.ndarray, den: np.ndarray) -> tuple:
+    """The unit normal of quadric q at the contact point of the ball centred at ``m = num@T / den@T``
+    (m on q's offset by side * radius), as ``(N, ell)`` with ``n = N@T / ell@T``: constant for a plane,
+    ``(m - a)_perp / rho'`` (affine in m) for a cylinder, ``(m - c) / rho'`` for a sphere, and for a cone
+    ``(cos(phi) (m - a')_perp - sin(phi) tan(phi) ((m - a').d) d) / (tan(phi) (m - a').d)`` (a' the
+    offset cone's apex; linear over linear in m)."""
+    f = q.frame
+    if isinstance(q, Plane):
+        return np.outer(f.z_dir, [0.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.0])
+    if isinstance(q, Cylinder):
+        proj = np.eye(3) - np.outer(f.z_dir, f.z_dir)
+        rho = q.radius + side * radius
+        return proj @ (num - np.outer(f.origin, den)) / rho, den
+    if isinstance(q, Sphere):
+        rho = q.radius + side * radius
+        return (num - np.outer(f.origin, den)) / rho, den
+    if isinstance(q, Cone):
+        phi, d = q.half_angle, f.z_dir
+        apex = f.origin - (side * radius / math.sin(phi)) * d
+        rel = num - np.outer(apex, den)
+        along = d @ rel
+        proj = np.eye(3) - np.outer(d, d)
+        big_n = math.cos(phi) * (proj @ rel) - math.sin(phi) * math.tan(phi) * np.outer(d, along)
+        return big_n, math.tan(phi) * along
+    raise UnsupportedError(f"no rational contact normal on a {q.kind}")
 
 
 def _plane_cylinder_conic(cyl: Cylinder, s_cyl: int, p_point: np.ndarray, p_normal: np.ndarray,
@@ -615,8 +644,79 @@ def _plane_cylinder_conic(cyl: Cylinder, s_cyl: int, p_point: np.ndarray, p_norm
     num = np.column_stack([rho * f.x_dir - (rho * float(p_normal @ f.x_dir) / nd) * f.z_dir,
                            rho * f.y_dir - (rho * float(p_normal @ f.y_dir) / nd) * f.z_dir,
                            f.origin + (float(p_normal @ (p_point - f.origin)) / nd) * f.z_dir])
-    normal = np.column_stack([f.x_dir, f.y_dir, np.zeros(3)])
+    normal = (np.column_stack([f.x_dir, f.y_dir, np.zeros(3)]), np.array([0.0, 0.0, 1.0]))
     return num, np.array([0.0, 0.0, 1.0]), normal
+
+
+def _conic_on_plane(q: Quadric, side: int, p_point: np.ndarray, p_normal: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The conic (offset of q by side * radius) n (the plane through p_point with normal p_normal) as
+    ``(num, den)``: an ellipse on a cylinder (the cylinder's angle), any conic on a cone (the cone's
+    angle, ``den @ T > 0`` where the point is on the nappe)."""
+    if isinstance(q, Cylinder):
+        got = _plane_cylinder_conic(q, side, p_point, p_normal, radius)
+        return None if got is None else got[:2]
+    if isinstance(q, Cone):
+        f = q.frame
+        phi = q.half_angle
+        apex = f.origin - (side * radius / math.sin(phi)) * f.z_dir
+        c0 = float(p_normal @ (p_point - apex))
+        if abs(c0) <= _REL_EPS * max(_scale(q), 1.0):
+            return None
+        sg = math.copysign(1.0, c0)
+        tphi = math.tan(phi)
+        den = sg * np.array([tphi * float(p_normal @ f.x_dir), tphi * float(p_normal @ f.y_dir),
+                             float(p_normal @ f.z_dir)])
+        num = np.outer(apex, den) + abs(c0) * np.column_stack([tphi * f.x_dir, tphi * f.y_dir, f.z_dir])
+        return num, den
+    return None
+
+
+def _tangent_sphere(q: Quadric, side: int, radius: float, o: np.ndarray) -> tuple[float, float, float] | None:
+    """For a cylinder or cone whose axis passes through o, the sphere about o its offset touches along a
+    circle: (rho', k, h) with ``|x - o|^2 - rho'^2 = k ((x - o).d - h)^2`` on the offset (canal_digest F.3)."""
+    f = q.frame
+    if isinstance(q, Cylinder):
+        rho = q.radius + side * radius
+        return (rho, 1.0, 0.0) if rho > 0 else None
+    if isinstance(q, Cone):
+        phi = q.half_angle
+        apex = f.origin - (side * radius / math.sin(phi)) * f.z_dir
+        t_a = float((apex - o) @ f.z_dir)
+        if not t_a < 0.0:  # o must be inside the nappe (the axis points into the opening)
+            return None
+        return -t_a * math.sin(phi), 1.0 / math.cos(phi) ** 2, math.sin(phi) ** 2 * t_a
+    return None
+
+
+def _common_sphere_planes(quadrics: Sequence[Quadric], radius: float,
+                          sides: Sequence[int]) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """Cylinders/cones whose axes meet at o and whose offsets touch one sphere about o (equal-offset
+    cylinders are the simplest case): ``Q_k = S - k_k (L_k - h_k)^2`` with the same S, so the offsets
+    meet in the two planes ``sqrt(k0) (L0 - h0) = +-sqrt(k1) (L1 - h1)`` (canal_digest F.3); returns
+    them as (point, unit normal), or None when the pair is not of this kind."""
+    q0, q1 = quadrics
+    if not all(isinstance(q, (Cylinder, Cone)) for q in (q0, q1)):
+        return None
+    d0, d1 = q0.frame.z_dir, q1.frame.z_dir
+    if _parallel(d0, d1):
+        return None
+    w = q1.frame.origin - q0.frame.origin
+    c = np.cross(d0, d1)
+    scale = max(_scale(q0), _scale(q1))
+    if abs(float(w @ c)) / float(np.linalg.norm(c)) > _REL_EPS * scale:
+        return None
+    o = q0.frame.origin + (float(np.cross(w, d1) @ c) / float(c @ c)) * d0
+    t0, t1 = _tangent_sphere(q0, sides[0], radius, o), _tangent_sphere(q1, sides[1], radius, o)
+    if t0 is None or t1 is None or abs(t0[0] - t1[0]) > 1e-12 * max(t0[0], t1[0]):
+        return None
+    out = []
+    for sg in (1.0, -1.0):
+        normal = math.sqrt(t0[1]) * d0 - sg * math.sqrt(t1[1]) * d1
+        offset = math.sqrt(t0[1]) * t0[2] - sg * math.sqrt(t1[1]) * t1[2]
+        nn = float(np.linalg.norm(normal))
+        out.append((o + (offset / nn) * (normal / nn), normal / nn))
+    return out
 
 
 def _conic_spines(quadrics: Sequence[Quadric], radius: float, sides: Sequence[int],
@@ -631,49 +731,20 @@ def _conic_spines(quadrics: Sequence[Quadric], radius: float, sides: Sequence[in
         pl, other = quadrics[k_pl], quadrics[1 - k_pl]
         s_pl, s_ot = sides[k_pl], sides[1 - k_pl]
         n_p = pl.frame.z_dir
-        p_pt = pl.frame.origin + s_pl * radius * n_p
-        if isinstance(other, Cylinder):
-            got = _plane_cylinder_conic(other, s_ot, p_pt, n_p, radius)
-            if got is None:
-                return []
-            num, den, n_ot = got
-        else:
-            f = other.frame
-            phi = other.half_angle
-            apex = f.origin - (s_ot * radius / math.sin(phi)) * f.z_dir
-            c0 = float(n_p @ (p_pt - apex))
-            if abs(c0) <= _REL_EPS * max(_scale(pl), _scale(other)):
-                return []
-            sg = math.copysign(1.0, c0)
-            tphi = math.tan(phi)
-            den = sg * np.array([tphi * float(n_p @ f.x_dir), tphi * float(n_p @ f.y_dir), float(n_p @ f.z_dir)])
-            num = np.outer(apex, den) + abs(c0) * np.column_stack([tphi * f.x_dir, tphi * f.y_dir, f.z_dir])
-            n_ot = np.column_stack([math.cos(phi) * f.x_dir, math.cos(phi) * f.y_dir, -math.sin(phi) * f.z_dir])
-        normals = [None, None]
-        normals[k_pl] = ("const", n_p)
-        normals[1 - k_pl] = ("trig", n_ot)
-        raw.append((num, den, tuple(normals)))
-    elif isinstance(q0, Cylinder) and isinstance(q1, Cylinder):
-        r0, r1 = q0.radius + sides[0] * radius, q1.radius + sides[1] * radius
-        d0, d1 = q0.frame.z_dir, q1.frame.z_dir
-        if not (r0 > 0 and abs(r0 - r1) <= 1e-12 * max(r0, r1)) or _parallel(d0, d1):
+        got = _conic_on_plane(other, s_ot, pl.frame.origin + s_pl * radius * n_p, n_p, radius)
+        if got is None:
             return []
-        # the axes must intersect: closest points of the two lines coincide
-        w = q1.frame.origin - q0.frame.origin
-        c = np.cross(d0, d1)
-        if abs(float(w @ c)) / float(np.linalg.norm(c)) > _REL_EPS * max(_scale(q0), _scale(q1)):
+        raw.append(got)
+    else:
+        planes = _common_sphere_planes(quadrics, radius, sides)
+        if planes is None:
             return []
-        t0 = float(np.cross(w, d1) @ c) / float(c @ c)
-        o = q0.frame.origin + t0 * d0
-        proj = np.eye(3) - np.outer(d1, d1)
-        for nb in (d0 - d1, d0 + d1):
-            nb = nb / np.linalg.norm(nb)
-            num, den, n0 = _plane_cylinder_conic(q0, sides[0], o, nb, radius)
-            # normal of cylinder 1 at the contact: (m - a1)_perp / r1, affine in m
-            a_mat = proj / r1
-            n1 = a_mat @ num
-            n1[:, 2] -= a_mat @ q1.frame.origin
-            raw.append((num, den, (("trig", n0), ("trig", n1))))
+        for point, normal in planes:
+            got = _conic_on_plane(q0, sides[0], point, normal, radius)
+            if got is not None:
+                raw.append(got)
+    raw = [(num, den, tuple(_normal_on_spine(q, s_, radius, num, den) for q, s_ in zip(quadrics, sides)))
+           for num, den in raw]
     out = []
     for num, den, normals in raw:
         def inside(theta: float, num=num, den=den) -> bool:
@@ -764,6 +835,13 @@ def _zero_arc_splits(sp: _ConicSpine, interval: tuple[float, float], radius: flo
     return [(edges[k], edges[k + 1]) for k in range(len(edges) - 1)]
 
 
+def _proportional_vectors(a: np.ndarray, b: np.ndarray) -> float | None:
+    """lambda with a = lambda b (to rounding), else None."""
+    k = int(np.argmax(np.abs(b)))
+    lam = float(a[k] / b[k])
+    return lam if lam != 0.0 and np.allclose(a, lam * b, rtol=0, atol=1e-14 * max(1.0, float(np.max(np.abs(a))))) else None
+
+
 def _bezier_pieces_to_curve(breaks: np.ndarray, pieces: list[np.ndarray]) -> NurbsCurve:
     """A C0 NURBS curve from homogeneous Bezier pieces (each (p+1, 4)) sharing their end poles."""
     p = pieces[0].shape[0] - 1
@@ -791,25 +869,30 @@ def _conic_curves(sp: _ConicSpine, interval: tuple[float, float], radius: float,
     wm = h @ sp.den
     xm = h @ sp.num.T
     spine = NurbsCurve(2, arc.knots, arc.mults, xm / wm[:, None], wm)
-    ellipse = bool(np.all(sp.den == np.array([0.0, 0.0, 1.0])))
     contacts = []
-    for s, nk in zip(sides, sp.normals):
-        if nk[0] == "const":
-            xc = xm - s * radius * np.outer(wm, nk[1])
+    for s, (big_n, ell) in zip(sides, sp.normals):
+        if np.all(big_n[:, :2] == 0.0) and np.all(ell[:2] == 0.0):  # a constant normal (a plane)
+            xc = xm - s * radius * np.outer(wm, big_n[:, 2] / ell[2])
             contacts.append(NurbsCurve(2, arc.knots, arc.mults, xc / wm[:, None], wm))
-        elif ellipse:
-            xc = xm - s * radius * (h @ nk[1].T)
+            continue
+        ratio = _proportional_vectors(ell, sp.den)
+        if ratio is not None:  # same denominator as m: c = (X - sR N.H / ratio) / D, degree 2
+            xc = xm - (s * radius / ratio) * (h @ big_n.T)
             contacts.append(NurbsCurve(2, arc.knots, arc.mults, xc / wm[:, None], wm))
-        else:  # c = (X w - sR (N.H) D) / (D w): degree 4 on each piece
-            pieces = []
-            for k in range(len(arc.knots) - 1):
-                sl = slice(2 * k, 2 * k + 3)
-                x_, w_, d_ = xm[sl], h[sl, 2], wm[sl]
-                nn = h[sl] @ nk[1].T
-                num = product(x_, w_[:, None]) - s * radius * product(nn, d_[:, None])
-                den = product(d_[:, None], w_[:, None])
-                pieces.append(np.hstack([num, den]))
-            contacts.append(_bezier_pieces_to_curve(arc.knots, pieces))
+            continue
+        pieces = []  # c = (X (ell.H) - sR (N.H) D) / (D (ell.H)): degree 4 on each piece
+        for k in range(len(arc.knots) - 1):
+            sl = slice(2 * k, 2 * k + 3)
+            x_, d_ = xm[sl], wm[sl]
+            e_ = h[sl] @ ell
+            nn = h[sl] @ big_n.T
+            num = product(x_, e_[:, None]) - s * radius * product(nn, d_[:, None])
+            den = product(d_[:, None], e_[:, None])
+            pieces.append(np.hstack([num, den]))
+        curve = _bezier_pieces_to_curve(arc.knots, pieces)
+        if not np.all(curve.weights > 0):
+            raise UnsupportedError("a contact curve of the conic pipe has no positive-weight rational form here")
+        contacts.append(curve)
     return spine, contacts[0], contacts[1]
 
 
@@ -967,7 +1050,10 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     faces: list[BlendFace] = []
     for sp in good:
         if config == "conic":
-            faces += _conic_faces((q0, q1), radius, sides, sp)
+            try:
+                faces += _conic_faces((q0, q1), radius, sides, sp)
+            except UnsupportedError:  # the exact pipe's degree is above OCC's limit: fit it instead
+                return _general_blend((q0, q1), radius, sides, box, near, tolerance, with_max_radius)
         else:
             faces += (_torus_faces if sp.kind == "circle" else _cylinder_faces)((q0, q1), radius, sides, sp, box)
     if not faces:

@@ -395,3 +395,31 @@ def test_general_blend_reports_its_radius_limit_and_names_it_when_exceeded():
         rolling_ball_blend(q, 1.05 * lo, (1, 1), bounds=box)
     assert err.value.limit == pytest.approx(lo, rel=1e-5)
     assert "largest feasible radius" in str(err.value)
+
+
+@pytest.mark.parametrize("case", ["cylinder-cone", "cone-cone"])
+def test_cylinder_and_cone_tangent_to_a_common_sphere_give_exact_conic_pipes(case):
+    # canal_digest F.3: a cylinder R2 along x and a cone along z, both tangent to the sphere of radius 2
+    # about the origin (the cone's apex at distance 2 / sin(phi) from it); outward offsets by r touch the
+    # sphere of radius 2 + r, so the offsets meet in two plane conics and the blend is an exact pipe (for two
+    # cones its degree would be 30 > 25, OCC's limit: then it is fitted and certified instead)
+    phi = 0.5
+    cone_z = Cone((0, 0, 2.0 / math.sin(phi)), (0, 0, -1), phi)
+    other = (Cylinder((0, 0, 0), (1, 0, 0), 2.0) if case == "cylinder-cone"
+             else Cone((-2.0 / math.sin(0.4), 0, 0), (1, 0, 0), 0.4))
+    q = (other, cone_z)
+    r = 0.5
+    assert classify(*q, r, (1, 1)) == "conic"
+    blend = rolling_ball_blend(q, r, (1, 1), bounds=((-12, -12, -12), (12, 12, 12)))
+    assert blend.faces and blend.exact == (case == "cylinder-cone")
+    if blend.exact:
+        _check_quality_pipe(blend, q, r)
+    else:
+        assert blend.certificate.measured <= blend.certificate.bound <= 1e-6
+    # each ball centre is on both offsets, and the spine lies in one of two planes through the origin
+    tol = 1e-12 if blend.exact else 1e-6
+    for face in blend.faces:
+        m = face.spine.evaluate(np.linspace(*face.spine.domain, 200))
+        assert np.max(np.abs(q[0].signed_distance(m) - r)) <= tol and np.max(np.abs(q[1].signed_distance(m) - r)) <= tol
+        centred = m - m.mean(axis=0)
+        assert np.linalg.svd(centred, compute_uv=False)[-1] <= max(tol, 1e-10) * np.linalg.norm(centred)
