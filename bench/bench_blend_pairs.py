@@ -78,7 +78,7 @@ def _same(q0, q1) -> bool:
     """Two recognised quadrics that are one surface (points of one on the other, same type)."""
     if q0.kind != q1.kind:
         return False
-    pts = q0.point(np.array([0.1, 1.3, 2.9, 4.4]), np.array([0.2, 0.7, -0.4, 1.1]))
+    pts = q0.point(np.array([0.1, 1.3, 2.9, 4.4]), np.array([0.2, 0.7, 0.4, 1.1]))  # v > 0: on a cone's nappe
     return bool(np.max(np.abs(q1.signed_distance(pts))) <= 1e-9 * max(1.0, float(np.max(np.abs(pts)))))
 
 
