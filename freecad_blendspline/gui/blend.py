@@ -305,7 +305,7 @@ class RollingBallFeature(_Proxy):
 
     def build(self, obj):
         import Part
-        from kernel.errors import BadInputError, BlendSplineError
+        from kernel.errors import BadInputError, BlendSplineError, RadiusTooLargeError, ToleranceUnreachableError
         from kernel.rolling_ball import rolling_ball_blend
 
         from ..backends import get_backend
@@ -326,8 +326,9 @@ class RollingBallFeature(_Proxy):
             blend = rolling_ball_blend(inp["quadrics"], float(obj.Radius), inp["sides"], bounds=inp["bounds"],
                                        near=inp["near"], tolerance=float(obj.Tolerance), with_max_radius=False)
         except BlendSplineError as exc:
-            lim = exc.limit
-            if lim is None:
+            # only a radius error's limit is a radius (a tolerance error's limit is the reachable deviation)
+            lim = exc.limit if isinstance(exc, RadiusTooLargeError) else None
+            if lim is None and not isinstance(exc, ToleranceUnreachableError):
                 try:
                     lim, _ = _limit(inp["quadrics"], inp["sides"], inp["bounds"], inp["near"], float(obj.Radius))
                 except BlendSplineError:
