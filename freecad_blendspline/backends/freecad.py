@@ -270,6 +270,131 @@ class FreeCADBackend:
         return shape
 
 
+    # ------------------------------------------------------------------ solids (freecad_blendspline.solid)
+    # The same services as the OCP backend's, through FreeCAD's Part API.
+
+    def edges(self, shape) -> list:
+        """The distinct edges in OCC's indexed-map order (``TopExp::MapShapes``, as OCP's)."""
+        return list(shape.Edges)
+
+    def edge_faces(self, shape, edge) -> list:
+        out: list = []
+        for f in shape.ancestorsOfType(edge, Part.Face):
+            if not any(f.isSame(g) for g in out):
+                out.append(f)
+        return out
+
+    def is_same(self, a, b) -> bool:
+        return bool(a.isSame(b))
+
+    def edge_info(self, edge) -> dict:
+        t0, t1 = edge.FirstParameter, edge.LastParameter
+        tm = 0.5 * (t0 + t1)
+        tangent = np.array(tuple(edge.tangentAt(tm)))
+        info = {"kind": "other", "first": np.array(tuple(edge.valueAt(t0))), "last": np.array(tuple(edge.valueAt(t1))),
+                "mid": np.array(tuple(edge.valueAt(tm))), "tangent": tangent / np.linalg.norm(tangent),
+                "length": float(edge.Length), "closed": bool(edge.isClosed())}
+        curve = edge.Curve
+        if isinstance(curve, Part.Line):
+            info["kind"] = "line"
+        elif isinstance(curve, Part.Circle):
+            info.update(kind="circle", center=np.array(tuple(curve.Center)), radius=float(curve.Radius),
+                        axis=np.array(tuple(curve.Axis)))
+        return info
+
+    def face_normal(self, face, point) -> np.ndarray:
+        """The face's outward unit normal (``Face.normalAt``: BRepGProp_Face, orientation counted)."""
+        u, v = face.Surface.parameter(_vec(point))
+        n = np.array(tuple(face.normalAt(u, v)))
+        return n / np.linalg.norm(n)
+
+    def is_inside(self, solid, point, tolerance: float = 1e-9) -> bool:
+        return bool(solid.isInside(_vec(point), float(tolerance), False))
+
+    def distance(self, shape, point) -> float:
+        return float(shape.distToShape(Part.Vertex(_vec(point)))[0])
+
+    def bounding_box(self, shape) -> tuple[np.ndarray, np.ndarray]:
+        b = shape.BoundBox
+        return np.array([b.XMin, b.YMin, b.ZMin]), np.array([b.XMax, b.YMax, b.ZMax])
+
+    def face_on_range(self, surface, u0: float, u1: float, v0: float, v1: float, tolerance: float = 1e-7):
+        try:
+            return surface.toShape(float(u0), float(u1), float(v0), float(v1))
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not make a face on the range: {exc}") from None
+
+    def split_face(self, face, edges: Sequence[Any]) -> list:
+        """The pieces of ``face`` cut by ``edges`` (edges or faces; OCC's general fuse, of which only
+        the pieces of ``face`` are kept, as OCC's splitter does)."""
+        try:
+            _, pieces = face.generalFuse(list(edges))
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not split the face: {exc}") from None
+        return [f for piece in pieces[0] for f in piece.Faces]
+
+    def sew(self, faces: Sequence[Any], tolerance: float = 1e-6):
+        """Faces sewn (``Shape.sewShape``: BRepBuilderAPI_Sewing) into one closed shell and made a
+        solid (``Part.Solid``), turned outward when its volume is negative."""
+        comp = Part.makeCompound(list(faces))
+        comp.sewShape(float(tolerance))
+        free = self.free_edges(comp)
+        if free:
+            raise BadInputError(f"the faces do not close up: {free} free edges after sewing")
+        if len(comp.Shells) != 1:
+            raise BadInputError(f"sewing gave {len(comp.Shells)} shells, not one")
+        try:
+            solid = Part.Solid(comp.Shells[0])
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not make a solid from the sewn shell: {exc}") from None
+        if solid.Volume < 0:
+            solid.reverse()
+        return solid
+
+    def volume(self, shape) -> float:
+        """FreeCAD's ``Shape.Volume`` (OCC's default Gauss rule, no precision argument); measure
+        through OCP where accuracy matters (see ``area``)."""
+        return float(shape.Volume)
+
+    def free_edges(self, shape) -> int:
+        n = 0
+        for edge in shape.Edges:
+            if edge.Degenerated:
+                continue
+            faces = self.edge_faces(shape, edge)
+            if len(faces) == 1 and not edge.isSeam(faces[0]):
+                n += 1
+        return n
+
+    def max_tolerance(self, shape) -> float:
+        return max((float(e.Tolerance) for e in shape.Edges), default=0.0)
+
+    def solid_count(self, shape) -> int:
+        return len(shape.Solids)
+
+    def occ_fillet(self, shape, edges: Sequence[Any], radius: float):
+        try:
+            out = shape.makeFillet(float(radius), list(edges))
+        except Part.OCCError as exc:
+            raise BadInputError(f"OCC's BRepFilletAPI_MakeFillet failed: {exc}") from None
+        return out
+
+
+    def planar_face_from_edges(self, edges: Sequence[Any]):
+        try:
+            return Part.Face(Part.Wire(list(edges)))
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not make a planar face from the edges: {exc}") from None
+
+    def merge_faces(self, faces: Sequence[Any]) -> list:
+        """The union of coplanar faces: fused and their common edges removed (``removeSplitter``:
+        ShapeUpgrade_UnifySameDomain)."""
+        try:
+            shape = faces[0].fuse(list(faces[1:])) if len(faces) > 1 else faces[0]
+            return list(shape.removeSplitter().Faces)
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not merge the faces: {exc}") from None
+
 def _frame_matrix(frame) -> np.ndarray:
     """4 x 4 matrix with columns X, Y, Z, origin: local -> world."""
     m = np.eye(4)

@@ -29,7 +29,7 @@ from OCP.Message import Message, Message_Gravity
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
 from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
-from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape
 
@@ -337,3 +337,209 @@ class OcpBackend:
         if not BRepTools.Read_s(shape, os.fspath(path), BRep_Builder()):
             raise BadInputError(f"OCC could not read the BREP file {path}")
         return shape
+
+    # ------------------------------------------------------------------ solids (freecad_blendspline.solid)
+    # Small topology services for edge blends on solids; the FreeCAD backend has the same methods
+    # with the same semantics.
+
+    def edges(self, shape: Any) -> list:
+        """The distinct edges of ``shape`` in OCC's indexed-map order (``TopExp::MapShapes``)."""
+        from OCP.TopExp import TopExp
+        from OCP.TopTools import TopTools_IndexedMapOfShape
+        m = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_EDGE, m)
+        return [TopoDS.Edge_s(m.FindKey(i)) for i in range(1, m.Extent() + 1)]
+
+    def edge_faces(self, shape: Any, edge: Any) -> list:
+        """The distinct faces of ``shape`` that contain ``edge`` (a seam edge has one)."""
+        out: list = []
+        for face in self.faces(shape):
+            exp = TopExp_Explorer(face, TopAbs_EDGE)
+            while exp.More():
+                if exp.Current().IsSame(edge):
+                    if not any(f.IsSame(face) for f in out):
+                        out.append(face)
+                    break
+                exp.Next()
+        return out
+
+    def is_same(self, a: Any, b: Any) -> bool:
+        return bool(a.IsSame(b))
+
+    def edge_info(self, edge: Any) -> dict:
+        """``kind`` ("line", "circle", "other"), ``closed``, ``first``/``mid``/``last`` points,
+        ``tangent`` (unit, at mid), ``length``; circles also ``center``, ``radius``, ``axis``."""
+        from OCP.BRepAdaptor import BRepAdaptor_Curve
+        from OCP.GeomAbs import GeomAbs_Circle, GeomAbs_Line
+        c = BRepAdaptor_Curve(edge)
+        t0, t1 = c.FirstParameter(), c.LastParameter()
+        tm = 0.5 * (t0 + t1)
+        p, d = gp_Pnt(), gp_Vec()
+        c.D1(tm, p, d)
+        props = GProp_GProps()
+        BRepGProp.LinearProperties_s(edge, props)
+        info = {"kind": "other", "first": np.array(c.Value(t0).Coord()), "last": np.array(c.Value(t1).Coord()),
+                "mid": np.array(p.Coord()), "tangent": np.array(d.Coord()) / d.Magnitude(),
+                "length": float(props.Mass()), "closed": bool(BRep_Tool.IsClosed_s(edge))}
+        if c.GetType() == GeomAbs_Line:
+            info["kind"] = "line"
+        elif c.GetType() == GeomAbs_Circle:
+            circ = c.Circle()
+            info.update(kind="circle", center=np.array(circ.Location().Coord()), radius=circ.Radius(),
+                        axis=np.array(circ.Axis().Direction().Coord()))
+        return info
+
+    def face_normal(self, face: Any, point: Sequence[float]) -> np.ndarray:
+        """The face's outward unit normal (its orientation counted) at the foot of ``point``."""
+        from OCP.BRepGProp import BRepGProp_Face
+        surf = BRep_Tool.Surface_s(face)
+        proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*map(float, point)), surf)
+        u, v = proj.LowerDistanceParameters()
+        p, n = gp_Pnt(), gp_Vec()
+        BRepGProp_Face(face).Normal(u, v, p, n)
+        return np.array(n.Coord()) / n.Magnitude()
+
+    def is_inside(self, solid: Any, point: Sequence[float], tolerance: float = 1e-9) -> bool:
+        """True when ``point`` is strictly inside the solid (``BRepClass3d_SolidClassifier``)."""
+        from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+        from OCP.TopAbs import TopAbs_IN
+        cls = BRepClass3d_SolidClassifier(solid, gp_Pnt(*map(float, point)), tolerance)
+        return cls.State() == TopAbs_IN
+
+    def distance(self, shape: Any, point: Sequence[float]) -> float:
+        """Distance from ``point`` to ``shape`` (``BRepExtrema_DistShapeShape``)."""
+        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+        from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, point))).Vertex()
+        dist = BRepExtrema_DistShapeShape(shape, vertex)
+        return float(dist.Value())
+
+    def bounding_box(self, shape: Any) -> tuple[np.ndarray, np.ndarray]:
+        from OCP.Bnd import Bnd_Box
+        from OCP.BRepBndLib import BRepBndLib
+        box = Bnd_Box()
+        BRepBndLib.Add_s(shape, box, False)
+        x0, y0, z0, x1, y1, z1 = box.Get()
+        return np.array([x0, y0, z0]), np.array([x1, y1, z1])
+
+    def face_on_range(self, surface: Any, u0: float, u1: float, v0: float, v1: float,
+                      tolerance: float = 1e-7) -> Any:
+        """The face of ``surface`` (native) over the parameter rectangle [u0, u1] x [v0, v1]
+        (a full period gives a seam edge)."""
+        maker = BRepBuilderAPI_MakeFace(surface, float(u0), float(u1), float(v0), float(v1), tolerance)
+        if not maker.IsDone():
+            raise BadInputError(f"OCC could not make a face on the range (error {maker.Error()})")
+        return maker.Face()
+
+    def split_face(self, face: Any, edges: Sequence[Any]) -> list:
+        """The pieces of ``face`` cut by ``edges`` (edges or faces; OCC's general-fuse splitter)."""
+        from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
+        from OCP.TopTools import TopTools_ListOfShape
+        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+        args.Append(face)
+        for e in edges:
+            tools.Append(e)
+        splitter = BRepAlgoAPI_Splitter()
+        splitter.SetArguments(args)
+        splitter.SetTools(tools)
+        splitter.Build()
+        if not splitter.IsDone():
+            raise BadInputError("OCC's splitter could not split the face")
+        return self.faces(splitter.Shape())
+
+    def sew(self, faces: Sequence[Any], tolerance: float = 1e-6) -> Any:
+        """Faces sewn (``BRepBuilderAPI_Sewing``) into a closed shell, made a solid with its
+        outward orientation (``BRepLib::OrientClosedSolid``).  BadInputError when the faces do not
+        close up (free edges) or give no solid."""
+        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+        from OCP.TopAbs import TopAbs_SHELL
+        sewing = BRepBuilderAPI_Sewing(tolerance)
+        for f in faces:
+            sewing.Add(f)
+        sewing.Perform()
+        if sewing.NbFreeEdges() > 0:
+            raise BadInputError(f"the faces do not close up: {sewing.NbFreeEdges()} free edges after sewing")
+        sewed = sewing.SewedShape()
+        exp = TopExp_Explorer(sewed, TopAbs_SHELL)
+        shells = []
+        while exp.More():
+            shells.append(TopoDS.Shell_s(exp.Current()))
+            exp.Next()
+        if len(shells) != 1:
+            raise BadInputError(f"sewing gave {len(shells)} shells, not one")
+        maker = BRepBuilderAPI_MakeSolid(shells[0])
+        if not maker.IsDone():
+            raise BadInputError("OCC could not make a solid from the sewn shell")
+        solid = maker.Solid()
+        BRepLib.OrientClosedSolid_s(solid)
+        return solid
+
+    def volume(self, shape: Any, eps: float = 1e-12) -> float:
+        """Volume by OCC's adaptive integration (``BRepGProp::VolumeProperties`` with ``eps``)."""
+        props = GProp_GProps()
+        BRepGProp.VolumeProperties_s(shape, props, eps)
+        return float(props.Mass())
+
+    def free_edges(self, shape: Any) -> int:
+        """Number of edges of ``shape`` bounding only one face (seams and degenerate edges excluded)."""
+        n = 0
+        for edge in self.edges(shape):
+            if BRep_Tool.Degenerated_s(edge):
+                continue
+            faces = self.edge_faces(shape, edge)
+            if len(faces) == 1 and not BRep_Tool.IsClosed_s(edge, faces[0]):
+                n += 1
+        return n
+
+    def max_tolerance(self, shape: Any) -> float:
+        """The largest edge tolerance of ``shape``."""
+        return max((BRep_Tool.Tolerance_s(e) for e in self.edges(shape)), default=0.0)
+
+    def solid_count(self, shape: Any) -> int:
+        from OCP.TopAbs import TopAbs_SOLID
+        exp, n = TopExp_Explorer(shape, TopAbs_SOLID), 0
+        while exp.More():
+            n += 1
+            exp.Next()
+        return n
+
+    def occ_fillet(self, shape: Any, edges: Sequence[Any], radius: float) -> Any:
+        """OCC's own ``BRepFilletAPI_MakeFillet`` on ``edges`` (the fallback); BadInputError when it fails."""
+        from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+        maker = BRepFilletAPI_MakeFillet(shape)
+        for e in edges:
+            maker.Add(float(radius), e)
+        try:
+            maker.Build()
+        except Exception as exc:  # OCC raises Standard_Failure subclasses
+            raise BadInputError(f"OCC's BRepFilletAPI_MakeFillet failed: {exc}") from None
+        if not maker.IsDone():
+            raise BadInputError("OCC's BRepFilletAPI_MakeFillet failed")
+        return maker.Shape()
+
+    def planar_face_from_edges(self, edges: Sequence[Any]) -> Any:
+        """The planar face bounded by ``edges`` (one closed loop, in order)."""
+        wire = BRepBuilderAPI_MakeWire()
+        for e in edges:
+            wire.Add(e)
+        if not wire.IsDone():
+            raise BadInputError("the edges do not make a connected wire")
+        maker = BRepBuilderAPI_MakeFace(wire.Wire(), True)
+        if not maker.IsDone():
+            raise BadInputError(f"OCC could not make a planar face from the wire (error {maker.Error()})")
+        return maker.Face()
+
+    def merge_faces(self, faces: Sequence[Any]) -> list:
+        """The union of coplanar faces: fused (``BRepAlgoAPI_Fuse``) and their common edges removed
+        (``ShapeUpgrade_UnifySameDomain``)."""
+        from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
+        from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+        shape = faces[0]
+        for f in faces[1:]:
+            fuse = BRepAlgoAPI_Fuse(shape, f)
+            if not fuse.IsDone():
+                raise BadInputError("OCC could not fuse the faces")
+            shape = fuse.Shape()
+        unify = ShapeUpgrade_UnifySameDomain(shape, True, True, True)
+        unify.Build()
+        return self.faces(unify.Shape())
