@@ -306,3 +306,4 @@ def _json_default(obj: Any) -> Any:
 from . import job_blend  # noqa: E402,F401
 from . import job_canal  # noqa: E402,F401
 from . import job_corner  # noqa: E402,F401
+from . import job_blend_solid  # noqa: E402,F401

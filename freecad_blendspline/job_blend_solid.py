@@ -1,0 +1,100 @@
+"""Job ``blend_solid`` (JOBS.md): blend chosen edges of the solid in a STEP or BREP file.
+
+``{"job": "blend_solid", "tolerance": 1e-6, "input": "part.step", "edges": "all" | [{"near": [x, y, z],
+"radius": 2.0}, ...], "radius": 1.0, "fallback": "none" | "occ"}``; a relative ``input`` is relative to
+the job file's folder.  The blending is :func:`freecad_blendspline.solid.blend_solid` (exact blends; edges
+it does not support raise ``unsupported`` unless ``fallback`` is ``"occ"``).  The report adds ``valid``
+(BRepCheck), ``volume``, ``max_edge_tolerance`` and per edge its description, kind (exact cylinder, exact
+torus, occ fallback), radius and whether the fallback was used.  A variable radius (``radius_law``) is not
+supported yet (exit 2, ``unsupported``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+from kernel.certify import Certificate
+from kernel.errors import BadInputError, UnsupportedError
+
+from .jobs import JobContext, JobResult, number_field, register_job
+
+__all__ = ["job_blend_solid"]
+
+
+def _read(ctx: JobContext, job: dict) -> Any:
+    name = job.get("input")
+    if not isinstance(name, str) or not name:
+        raise BadInputError("the job needs 'input': the path of a STEP or BREP file")
+    path = name if os.path.isabs(name) else os.path.join(ctx.base_dir, name)
+    if not os.path.isfile(path):
+        raise BadInputError(f"no such input file: {path}")
+    ext = os.path.splitext(path)[1].lower()
+    if ext in (".step", ".stp"):
+        return ctx.backend.read_step(path)
+    if ext in (".brep", ".brp"):
+        return ctx.backend.read_brep(path)
+    raise BadInputError(f"the input must be a .step/.stp or .brep file, got {name!r}")
+
+
+def _edges(job: dict, default_radius: float | None) -> tuple[Any, Any]:
+    spec = job.get("edges", "all")
+    if spec == "all":
+        if default_radius is None:
+            raise BadInputError("'edges': \"all\" needs a 'radius'")
+        return "all", default_radius
+    if not isinstance(spec, list) or not spec:
+        raise BadInputError(f"'edges' must be \"all\" or a non-empty list of {{\"near\": [x, y, z], \"radius\": r}}, "
+                            f"got {spec!r}")
+    edges, radii = [], []
+    for k, item in enumerate(spec):
+        if not isinstance(item, dict) or "near" not in item:
+            raise BadInputError(f"edges[{k}] must be an object with 'near' (a point the edge passes nearest)")
+        if "radius_law" in item:
+            raise UnsupportedError(f"edges[{k}]: a variable radius ('radius_law') on solids is not supported yet")
+        near = item["near"]
+        if (not isinstance(near, list) or len(near) != 3
+                or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in near)):
+            raise BadInputError(f"edges[{k}].near must be three finite numbers, got {near!r}")
+        r = item.get("radius", default_radius)
+        if r is None or isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r <= 0:
+            raise BadInputError(f"edges[{k}] needs a positive 'radius' (or the job's 'radius'), got {r!r}")
+        edges.append({"near": [float(x) for x in near]})
+        radii.append(float(r))
+    return edges, radii
+
+
+@register_job("blend_solid")
+def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
+    """The blended solid (JOBS.md ``blend_solid``)."""
+    from .solid import blend_solid
+
+    tolerance = number_field(job, "tolerance", 1e-6, positive=True)
+    radius = number_field(job, "radius", positive=True) if "radius" in job else None
+    fallback = job.get("fallback", "none")
+    if fallback not in ("none", "occ"):
+        raise BadInputError(f"'fallback' must be \"none\" or \"occ\", got {fallback!r}")
+    shape = _read(ctx, job)
+    edges, radii = _edges(job, radius)
+    if edges == "all":
+        edges = ctx.backend.edges(shape)
+        radii = [radii] * len(edges)
+    result = blend_solid(shape, edges, radii, tolerance=tolerance, backend=ctx.backend, fallback=fallback)
+    faces = []
+    for face in ctx.backend.faces(result.shape):
+        info = ctx.backend.face_info(face)
+        faces.append({"surface": info["surface"], "exact": info["surface"] != "bspline" or None})
+    per_edge = [{"index": e.index, "edge": e.description, "kind": e.kind, "radius": e.radius,
+                 "fallback": e.kind == "occ fallback", "convex": e.convex} for e in result.edges]
+    cert = None
+    if not result.fallback_edges:
+        # every blend face is an exact analytic surface (cylinder, torus, sphere): proven bound 0; measured:
+        # the largest edge tolerance of the sewn solid (how far its edges are from their faces)
+        cert = Certificate(tolerance, 0.0, float(result.max_tolerance), len(faces),
+                           "exact analytic blend faces (cylinders, tori, sphere corners); measured: the largest "
+                           "edge tolerance of the sewn, BRepCheck-valid solid", exact=True).require()
+    extra = {"valid": bool(result.valid), "volume": float(result.volume),
+             "max_edge_tolerance": float(result.max_tolerance), "edges": per_edge,
+             "fallback_edges": list(result.fallback_edges)}
+    return JobResult(shape=result.shape, faces=faces, certificate=cert, extra=extra)
