@@ -3,7 +3,8 @@
 Each case is a job file (JOBS.md format) drawn from a seeded generator: ``blend`` between random quadric
 pairs in random placements and scales (1e-3 .. 1e4), radii from tiny to far too large, either ball side,
 tolerances 1e-9 .. 1e-3, coincident and parallel axes, tangent and disjoint surfaces; ``canal``,
-``corner`` and ``nurbs_of_quadric`` jobs; and malformed files (NaN / Infinity tokens, truncated JSON,
+``corner``, ``nurbs_of_quadric`` and ``blend_solid`` (random edges of a box, radii up to too large, with and
+without the OCC fallback) jobs; and malformed files (NaN / Infinity tokens, truncated JSON,
 wrong-typed and missing fields).  Every case is run through :func:`freecad_blendspline.jobs.run_job_file`
 (in process, OCP backend) under a hang guard, and classified:
 
@@ -105,6 +106,17 @@ def generate(rng) -> tuple[str, str]:
                "surfaces": [{"type": "plane", "origin": [0, 0, 0], "normal": n} for n in normals],
                "ball_side": [-1, -1, -1], "radii": r, "setback": None, "near": [0, 0, 0]}
         desc = f"corner radii={np.round(r, 3).tolist()}"
+    elif pick < 0.76:
+        # edges of the 10 x 8 x 6 box written by fuzz() into the case folder, chosen near edge midpoints
+        mids = [[5, 0, 0], [5, 8, 0], [5, 0, 6], [5, 8, 6], [0, 4, 0], [10, 4, 0], [0, 4, 6], [10, 4, 6],
+                [0, 0, 3], [10, 0, 3], [0, 8, 3], [10, 8, 3]]
+        chosen = rng.choice(len(mids), size=int(rng.integers(1, 5)), replace=False)
+        edges = [{"near": (np.array(mids[i]) + rng.normal(size=3) * 0.1).round(4).tolist(),
+                  "radius": float(rng.uniform(0.1, 4.5))} for i in chosen]
+        job = {"format": "blendspline/1", "job": "blend_solid", "tolerance": 1e-6, "input": "box.step",
+               "edges": edges if rng.random() < 0.8 else "all", "radius": float(rng.uniform(0.2, 3.5)),
+               "fallback": str(rng.choice(["none", "occ"]))}
+        desc = f"blend_solid {len(edges)} edges"
     elif pick < 0.8:
         kind = str(rng.choice(KINDS))
         job = {"format": "blendspline/1", "job": "nurbs_of_quadric", "surface": _quadric(rng, kind, scale),
@@ -188,12 +200,23 @@ def run_case(text: str, folder: str) -> tuple[str, str]:
     return "crash", f"exit {code}: {err[:300]}"
 
 
+def _write_box(path: str) -> None:
+    """The 10 x 8 x 6 box the blend_solid cases read."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Pnt
+
+    from freecad_blendspline.backends import get_backend
+
+    get_backend("ocp").write_step(BRepPrimAPI_MakeBox(gp_Pnt(0, 0, 0), 10.0, 8.0, 6.0).Shape(), path)
+
+
 def fuzz(seed: int = 0, cases: int | None = None, seconds: float | None = None) -> dict:
     """Run cases (a count, or until ``seconds`` are spent); returns the tallies and the crashes."""
     rng = np.random.default_rng(seed)
     tally = {"cases": 0, "passed": 0, "clear": 0, "crash": 0, "crashes": [], "seed": seed}
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as folder:
+        _write_box(os.path.join(folder, "box.step"))
         while True:
             if cases is not None and tally["cases"] >= cases:
                 break
