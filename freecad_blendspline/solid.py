@@ -111,9 +111,38 @@ def _backend_for(shape: Any, backend: Any) -> tuple[Any, Any, Any]:
         # build123d's wrappers (``.wrapped``) go to OCP
         bk = get_backend("freecad" if type(shape).__module__ == "Part" else "ocp")
     if bk.name == "ocp" and hasattr(shape, "wrapped"):
-        cls = type(shape)
-        return bk, shape.wrapped, lambda s: cls(s)
+        return bk, shape.wrapped, lambda s: _rewrap(type(shape), s)
     return bk, shape, lambda s: s
+
+
+def _rewrap(cls: type, native: Any) -> Any:
+    """The native result wrapped in the caller's class, or in the nearest base class that wraps a bare
+    shape (build123d's ``Box`` etc. take dimensions; their base ``Part`` is a compound, so the solid is
+    put in one; cadquery's ``Solid`` takes the shape itself)."""
+    for klass in cls.__mro__:
+        if klass is object:
+            break
+        for arg in (None, native):  # a compound class first as a compound of the solid, then bare
+            try:
+                if arg is None:  # a compound class (build123d Part / Compound): the solid in a list
+                    solid_cls = getattr(__import__(klass.__module__.split(".")[0]), "Solid", None)
+                    if solid_cls is None:
+                        continue
+                    out = klass([solid_cls(native)])
+                else:
+                    out = klass(arg)
+            except Exception:  # this class does not wrap a bare shape: try its base
+                continue
+            wrapped = getattr(out, "wrapped", None)
+            if wrapped is native:
+                return out
+            try:
+                vol = float(out.volume if not callable(getattr(out, "volume", None)) else out.volume())
+            except Exception:
+                continue
+            if wrapped is not None and vol > 0.0:
+                return out
+    return native
 
 
 def _fmt(p: Any) -> str:

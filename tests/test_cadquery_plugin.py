@@ -1,0 +1,84 @@
+"""cadquery and build123d front door (freecad_blendspline.cadquery): Workplane.rolling_ball and the
+plain functions give valid solids of the caller's kind whose volume is the analytic one and equals the
+FreeCAD backend's result for the same part; STEP export keeps the exact surfaces."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import cadquery as cq
+
+import freecad_blendspline.cadquery as bscq
+from freecad_blendspline.backends import get_backend
+
+
+def _rounded_edges_volume(a, b, c, r, n_edges_along_c=4):
+    # a x b x c box with its 4 edges parallel to z (length c) rounded by r: each loses (1 - pi/4) r^2 c
+    return a * b * c - n_edges_along_c * (1 - math.pi / 4) * r * r * c
+
+
+def test_workplane_rolling_ball_on_vertical_edges():
+    wp = cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(1.5)
+    solid = wp.val()
+    assert isinstance(solid, cq.Solid) and solid.isValid()
+    assert solid.Volume() == pytest.approx(_rounded_edges_volume(10, 8, 6, 1.5), rel=1e-9)
+    kinds = sorted(f.geomType() for f in solid.Faces())
+    assert kinds.count("CYLINDER") == 4 and kinds.count("PLANE") == 6
+    # the input Workplane is untouched
+    assert cq.Workplane("XY").box(10, 8, 6).val().Volume() == pytest.approx(480.0)
+
+
+def test_all_edges_and_step_round_trip(tmp_path):
+    box = cq.Workplane("XY").box(10, 8, 6)
+    solid = box.edges().rolling_ball(1.0).val()
+    a, b, c, r = 10 - 2, 8 - 2, 6 - 2, 1.0
+    expected = a * b * c + 2 * r * (a * b + b * c + a * c) + math.pi * r * r * (a + b + c) + 4 / 3 * math.pi * r ** 3
+    assert solid.isValid() and solid.Volume() == pytest.approx(expected, rel=1e-9)
+    path = str(tmp_path / "rounded.step")
+    cq.exporters.export(cq.Workplane().add(solid), path)
+    back = cq.importers.importStep(path).val()
+    assert back.isValid() and back.Volume() == pytest.approx(expected, rel=1e-9)
+    assert sorted(f.geomType() for f in back.Faces()).count("SPHERE") == 8
+
+
+def test_build123d_and_freecad_agree():
+    import build123d as bd
+    import FreeCAD  # noqa: F401
+    import Part
+
+    part = bd.Box(10, 8, 6)
+    edges = part.edges().filter_by(bd.Axis.Z)
+    out = bscq.rolling_ball(part, edges, 1.5)
+    assert isinstance(out, (bd.Part, bd.Solid))  # a Box comes back as its base Part
+    valid = out.is_valid() if callable(out.is_valid) else out.is_valid  # a method or a property by version
+    assert valid
+    fc = Part.makeBox(10, 8, 6, FreeCAD.Vector(-5, -4, -3))
+    fc_edges = [{"near": [x, y, 0.0]} for x in (-5, 5) for y in (-4, 4)]
+    from freecad_blendspline.solid import blend_edges
+    fc_out = blend_edges(fc, fc_edges, 1.5)
+    # volumes by the same (OCP) integration: FreeCAD's Shape.Volume uses a cruder default rule
+    ocp = get_backend("ocp")
+    fc_path = "/tmp/_bscq_fc.brep"
+    fc_out.exportBrep(fc_path)
+    vol_fc = ocp.volume(ocp.read_brep(fc_path))
+    assert out.volume == pytest.approx(vol_fc, rel=1e-9)
+    assert out.volume == pytest.approx(_rounded_edges_volume(10, 8, 6, 1.5), rel=1e-9)
+
+
+def test_rolling_ball_errors_are_clear():
+    from kernel.errors import RadiusTooLargeError
+
+    with pytest.raises(ValueError, match="edges selected"):
+        cq.Workplane("XY").box(10, 8, 6).faces(">Z").rolling_ball(1.0)
+    from kernel.errors import UnsupportedError
+
+    # one edge's blend running off its 8-wide neighbour face: the limit 8, named with the edge
+    with pytest.raises(RadiusTooLargeError) as err:
+        cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(9.0)
+    assert "edge" in str(err.value) and err.value.limit == pytest.approx(8.0, rel=1e-6)
+    # two neighbouring blends overlapping on the 8-wide face (4.5 + 4.5 > 8): refused, never a broken
+    # solid (the combined limit of neighbouring edges is not computed yet, so no limit is given)
+    with pytest.raises(UnsupportedError, match="edge"):
+        cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(4.5)
