@@ -36,3 +36,14 @@ def test_readme_job_examples_run(tmp_path):
         report = json.loads((tmp_path / f"r{k}.json").read_text())
         assert report["ok"] and report["job"] == job["job"]
         assert (tmp_path / f"r{k}.step").stat().st_size > 0
+
+
+def test_readme_python_examples_run(tmp_path):
+    blocks = re.findall(r"```python\n(.*?)```", _readme(), re.S)
+    assert blocks, "the README shows at least one Python example"
+    for k, text in enumerate(blocks):
+        path = tmp_path / f"readme_{k}.py"
+        path.write_text(text)
+        proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True,
+                              timeout=300, env={**os.environ, "PYTHONPATH": ROOT})
+        assert proc.returncode == 0, (text, proc.stderr)
