@@ -2,6 +2,7 @@
 
     blendspline run JOB.json [--out RESULT.step] [--report REPORT.json] [--backend ocp|freecad]
     blendspline demo [--out DIR]
+    blendspline check FILE.step|FILE.brep [--backend ocp|freecad]
 """
 
 from __future__ import annotations
@@ -26,6 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--backend", choices=("ocp", "freecad"), default="ocp",
                      help="which OCC binding to use (default: ocp)")
 
+    check = sub.add_parser("check", help="check a STEP or BREP file: validity, solids, free edges, face types",
+                           description="Read a STEP or BREP file and print its BRepCheck validity, number of "
+                                       "solids, free edges, the largest edge tolerance and the face types. Exit "
+                                       "code 0 when it is one valid closed solid, 2 otherwise.")
+    check.add_argument("file", help="the STEP (.step/.stp) or BREP (.brep) file")
+    check.add_argument("--backend", choices=("ocp", "freecad"), default="ocp")
+
     demo = sub.add_parser("demo", help="run the demo on its embedded default and print its table")
     demo.add_argument("--out", default="out", help="folder for the demo's outputs (default: out/)")
     demo.add_argument("--backend", choices=("ocp", "freecad"), default="ocp")
@@ -48,10 +56,40 @@ def main(argv: list[str] | None = None) -> int:
             except (OSError, ValueError):
                 pass
         return code
+    if args.command == "check":
+        return check_file(args.file, args.backend)
     if args.command == "demo":
         from .demo import run_demo
         return run_demo(args.out, backend=args.backend)
     return 2
+
+
+def check_file(path: str, backend: str = "ocp") -> int:
+    """Print the checks of a STEP/BREP file; 0 for one valid closed solid, 2 otherwise."""
+    import collections
+    import os
+
+    from kernel.errors import BlendSplineError
+
+    from .backends import get_backend
+
+    bk = get_backend(backend)
+    try:
+        ext = os.path.splitext(path)[1].lower()
+        shape = bk.read_brep(path) if ext in (".brep", ".brp") else bk.read_step(path)
+    except (BlendSplineError, OSError) as exc:
+        print(f"blendspline: cannot read {path}: {exc}", file=sys.stderr)
+        return 2
+    valid = bk.is_valid(shape)
+    solids = bk.solid_count(shape)
+    free = bk.free_edges(shape)
+    kinds = collections.Counter(bk.face_info(f)["surface"] for f in bk.faces(shape))
+    print(f"{path}: {'valid' if valid else 'INVALID'} (BRepCheck), {solids} solid(s), {free} free edge(s), "
+          f"largest edge tolerance {bk.max_tolerance(shape):.3g}")
+    print("faces: " + ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())))
+    if solids == 1:
+        print(f"volume: {bk.volume(shape):.12g}")
+    return 0 if valid and solids == 1 and free == 0 else 2
 
 
 if __name__ == "__main__":

@@ -229,3 +229,27 @@ def test_erbs_to_nurbs_job_bad_input(tmp_path, change, kind, words):
     assert proc.returncode == 2, proc.stderr
     assert report["error"]["kind"] == kind and words in report["error"]["message"]
     assert not out.exists()
+
+
+def test_cli_check_reports_a_valid_blended_solid_and_refuses_garbage(tmp_path):
+    """`blendspline check`: a rounded box written by the blend_solid path is one valid closed solid with
+    its face types listed (exit 0); a file that is not STEP exits 2 with a readable message."""
+    from freecad_blendspline.backends import get_backend
+    from freecad_blendspline.solid import blend_edges
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Pnt
+
+    ocp = get_backend("ocp")
+    solid = blend_edges(BRepPrimAPI_MakeBox(gp_Pnt(0, 0, 0), 10.0, 8.0, 6.0).Shape(), [{"near": [5, 0, 0]}], 1.0)
+    path = tmp_path / "part.step"
+    ocp.write_step(solid, str(path))
+    proc = subprocess.run([sys.executable, "-m", "freecad_blendspline", "check", str(path)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "valid (BRepCheck), 1 solid(s), 0 free edge(s)" in proc.stdout
+    assert "1 cylinder" in proc.stdout and "6 plane" in proc.stdout
+    bad = tmp_path / "bad.step"
+    bad.write_text("not a step file")
+    proc = subprocess.run([sys.executable, "-m", "freecad_blendspline", "check", str(bad)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2 and "cannot read" in proc.stderr
