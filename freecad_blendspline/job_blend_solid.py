@@ -85,8 +85,16 @@ def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
     for face in ctx.backend.faces(result.shape):
         info = ctx.backend.face_info(face)
         faces.append({"surface": info["surface"], "exact": info["surface"] != "bspline" or None})
+    def edge_certificate(e: Any) -> dict | None:
+        if e.kind == "occ fallback":
+            return None  # OCC's fillet proves nothing; its faces are measured by `blendspline check` only
+        return Certificate(tolerance, 0.0, float(result.max_tolerance), 1,
+                           f"{e.kind}: an exact analytic face; measured: the solid's largest edge tolerance",
+                           exact=True).to_dict()
+
     per_edge = [{"index": e.index, "edge": e.description, "kind": e.kind, "radius": e.radius,
-                 "fallback": e.kind == "occ fallback", "convex": e.convex} for e in result.edges]
+                 "fallback": e.kind == "occ fallback", "convex": e.convex, "certificate": edge_certificate(e)}
+                for e in result.edges]
     cert = None
     if not result.fallback_edges:
         # every blend face is an exact analytic surface (cylinder, torus, sphere): proven bound 0; measured:

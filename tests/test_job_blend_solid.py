@@ -37,6 +37,8 @@ def test_all_edges_of_a_box(tmp_path, backend):
     assert report["valid"] and report["volume"] == pytest.approx(expected, rel=1e-9)
     assert report["max_edge_tolerance"] <= 1e-6
     assert len(report["edges"]) == 12 and all(e["kind"] == "exact cylinder" for e in report["edges"])
+    assert all(e["certificate"]["exact"] and e["certificate"]["bound"] == 0.0 and not e["fallback"]
+               for e in report["edges"])
     cert = report["certificate"]
     assert cert["exact"] and cert["bound"] == 0.0
     kinds = sorted(f["surface"] for f in report["faces"])
