@@ -31,6 +31,12 @@ Degrees: constant radius, spine and boundary curves over one denominator W of de
 12 (no common factors are cancelled; the digest says 6 after cancelling).  Formula (3) with a
 polynomial quadratic spine: 4 (Ex. 2's exact (4, 2)); with a rational spine of degree q: 5q.
 
+* :func:`dahl_patch` (Dahl, digest B, Alg. 1/2): the same patch by lifting the end points' Gauss
+  images to CP^1 and mapping a line segment by the generalised stereographic projection; the u-degree
+  is much lower than canal_arc_surface's (Ex. 2 between two contours: 4 against 12; a torus arc
+  between rational quadratic boundary curves: 2 against 6).  :func:`dahl_full_circle`: the whole
+  canal surface as two such patches, c to its antipode on the circle and back.
+
 :func:`canal_surface` is the entry point: exact when a rational touching curve is given or can be
 built.  Constant radius on a line or circle spine: the tensor product of the spine with a
 circle_arc_nurbs section (every section point is an affine image of m), bidegree (spine degree, 2) --
@@ -49,6 +55,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
+from numpy.polynomial import polynomial as _P
 
 from . import bezier
 from .bspline import bezier_pieces, merge_bezier_patches
@@ -62,6 +69,8 @@ __all__ = [
     "dupin_cyclide",
     "canal_arc_surface",
     "canal_from_touching_curve",
+    "dahl_patch",
+    "dahl_full_circle",
     "canal_surface",
     "canal_identity_error",
 ]
@@ -446,7 +455,7 @@ def _positive_split(patch: np.ndarray, a: float, b: float, depth: int = 0) -> li
     sampled = bezier.de_casteljau(patch[..., -1], s)
     if depth >= _MAX_SPLIT_DEPTH or sampled.min() <= 1e-14 * np.abs(patch[..., -1]).max():
         # the weight function itself is (close to) non-positive here: say where
-        i = int(np.argmin(sampled.min(axis=1)))
+        i = int(np.argmin(sampled.reshape(sampled.shape[0], -1).min(axis=1)))
         raise BadInputError(
             f"the rational section has a non-positive weight near t = {a + s[i] * (b - a):.12g} (min "
             f"{sampled.min():.3g}): the arc reaches 180 degrees or a boundary curve leaves the circle there")
@@ -690,6 +699,521 @@ def canal_from_touching_curve(spine: NurbsCurve, radius: float | NurbsCurve, c: 
     _check_on_circles(canal, c, "touching")
     rows, vbreaks = _rotation_rows(canal, c, _arc_argument(arc))
     return _one(_assemble(rows, vbreaks), "canal_from_touching_curve")
+
+
+# --------------------------------------------------------------------------- Dahl's (n, 2) construction
+
+
+def _bern_to_power(b: np.ndarray) -> np.ndarray:
+    """Power coefficients (lowest first) in s of a Bernstein polynomial on [0, 1] (axis 0)."""
+    n = b.shape[0] - 1
+    out = np.zeros_like(b, dtype=float)
+    for k in range(n + 1):
+        for j in range(k, n + 1):
+            out[j] = out[j] + b[k] * (math.comb(n, k) * math.comb(n - k, j - k) * (-1) ** (j - k))
+    return out
+
+
+def _power_to_bern(p: np.ndarray, n: int) -> np.ndarray:
+    """Bernstein coefficients of degree n (>= deg p) on [0, 1] of a power-basis polynomial (axis 0)."""
+    p = np.asarray(p)
+    out = np.zeros((n + 1,) + p.shape[1:], dtype=p.dtype)
+    for k in range(n + 1):
+        for j in range(min(k, p.shape[0] - 1) + 1):
+            out[k] = out[k] + p[j] * (math.comb(k, j) / math.comb(n, j))
+    return out
+
+
+def _trim(p: np.ndarray, rtol: float = 1e-11) -> np.ndarray:
+    p = np.atleast_1d(np.asarray(p))
+    scale = np.max(np.abs(p)) if p.size else 0.0
+    k = p.size
+    while k > 1 and abs(p[k - 1]) <= rtol * scale:
+        k -= 1
+    return p[:k]
+
+
+def _pmul(*ps: np.ndarray) -> np.ndarray:
+    out = np.atleast_1d(ps[0])
+    for p in ps[1:]:
+        out = np.convolve(out, np.atleast_1d(p))
+    return out
+
+
+def _padd(*ps: np.ndarray) -> np.ndarray:
+    n = max(np.atleast_1d(p).size for p in ps)
+    dtype = np.result_type(*ps)
+    out = np.zeros(n, dtype=dtype)
+    for p in ps:
+        p = np.atleast_1d(p)
+        out[:p.size] += p
+    return out
+
+
+def _pder(p: np.ndarray) -> np.ndarray:
+    return _P.polyder(p) if np.atleast_1d(p).size > 1 else np.zeros(1)
+
+
+def _pconj(p: np.ndarray) -> np.ndarray:
+    return np.conj(p)
+
+
+def _divide_exact(p: np.ndarray, d: np.ndarray, rtol: float = 1e-12) -> np.ndarray | None:
+    """q with q d = p (least squares on the convolution matrix) if the residual is small, else None."""
+    p, d = np.atleast_1d(p), np.atleast_1d(d)
+    nq = p.size - d.size + 1
+    if nq < 1:
+        return None
+    a = np.zeros((p.size, nq), dtype=np.result_type(p, d))
+    for j in range(nq):
+        a[j:j + d.size, j] = d
+    q = np.linalg.lstsq(a, p, rcond=None)[0]
+    if np.max(np.abs(a @ q - p)) <= rtol * max(np.max(np.abs(p)), 1e-300):
+        return q
+    return None
+
+
+def _roots(p: np.ndarray) -> np.ndarray:
+    """Roots, each polished by Newton steps (kept only where they improve the residual)."""
+    p = _trim(p)
+    if p.size <= 1:
+        return np.zeros(0, dtype=complex)
+    z = _P.polyroots(p).astype(complex)
+    dp = _P.polyder(p)
+    for _ in range(3):
+        f, g = _P.polyval(z, p), _P.polyval(z, dp)
+        step = np.where(g != 0, f / np.where(g != 0, g, 1.0), 0.0)
+        better = np.abs(_P.polyval(z - step, p)) < np.abs(f)
+        z = np.where(better, z - step, z)
+    return z
+
+
+def _conv_matrix(p: np.ndarray, n: int) -> np.ndarray:
+    """Matrix of q -> p q for q of degree n (power coefficients)."""
+    p = np.atleast_1d(p)
+    a = np.zeros((p.size + n, n + 1), dtype=p.dtype)
+    for j in range(n + 1):
+        a[j:j + p.size, j] = p
+    return a
+
+
+def _stack_rows(blocks: list[list[np.ndarray | None]], widths: list[int]) -> np.ndarray:
+    rows = []
+    for row in blocks:
+        h = max(b.shape[0] for b in row if b is not None)
+        parts = []
+        for b, w in zip(row, widths):
+            blk = np.zeros((h, w), dtype=complex)
+            if b is not None:
+                blk[:b.shape[0], :b.shape[1]] = b
+            parts.append(blk)
+        rows.append(np.concatenate(parts, axis=1))
+    return np.concatenate(rows, axis=0)
+
+
+def _real_quotients(polys: list[np.ndarray]) -> list[np.ndarray]:
+    """``p_i / g`` for the common real factor g of largest degree of real polynomials ``polys``,
+    found without roots: the quotients q_i (degrees deg p_i - D) span the null space of
+    ``q_i p_0 - q_0 p_i = 0`` (SVD), tried from the largest D down; accepted only if
+    ``g = p_0 / q_0`` reproduces every ``p_i = g q_i`` to 1e-12 relative."""
+    polys = [_trim(np.real(p)) for p in polys]
+    big = max(float(np.max(np.abs(p))) for p in polys)
+    live = [i for i, p in enumerate(polys) if np.max(np.abs(p)) > 1e-13 * big]
+    if not live:
+        return polys
+    ps = [polys[i] for i in live]
+    order = sorted(range(len(ps)), key=lambda i: ps[i].size)
+    p0 = ps[order[0]]
+    for D in range(p0.size - 1, 0, -1):
+        degs = [p.size - 1 - D for p in ps]
+        widths = [d + 1 for d in degs]
+        blocks = []
+        for i in order[1:]:
+            row: list = [None] * len(ps)
+            row[i] = _conv_matrix(p0, degs[i]).astype(complex)
+            row[order[0]] = -_conv_matrix(ps[i], degs[order[0]]).astype(complex)
+            blocks.append(row)
+        if blocks:
+            a = np.real(_stack_rows(blocks, widths))
+            _, sv, vt = np.linalg.svd(a)
+            if sv.size == vt.shape[0] and sv[-1] > 1e-10 * sv[0]:
+                continue
+            vec = vt[-1]
+        else:
+            vec = None
+        if vec is None:  # a single polynomial: nothing to compare with, leave it
+            return polys
+        offs = np.concatenate([[0], np.cumsum(widths)])
+        qs = [vec[offs[i]:offs[i + 1]] for i in range(len(ps))]
+        g = _divide_exact(p0, qs[order[0]])
+        if g is None:
+            continue
+        if all(np.max(np.abs(_padd(_pmul(g, q), -p))) <= 1e-12 * np.max(np.abs(p)) for q, p in zip(qs, ps)):
+            out = [np.zeros(1) for _ in polys]
+            for i, q in zip(live, qs):
+                out[i] = _trim(q * g[-1])  # monic g: the quotients carry the constants
+            return out
+    return polys
+
+
+def _cancel_real(polys: list[np.ndarray]) -> list[np.ndarray]:
+    """Divide real or complex polynomials (in the real variable s) by their largest common real
+    factor (complex ones through their real and imaginary parts)."""
+    parts = []
+    for p in polys:
+        p = np.atleast_1d(p)
+        parts.append(np.real(p))
+        if np.iscomplexobj(p):
+            parts.append(np.imag(p))
+    qs = _real_quotients(parts)
+    out, k = [], 0
+    for p in polys:
+        if np.iscomplexobj(np.atleast_1d(p)):
+            out.append(_trim(_padd(qs[k].astype(complex), 1j * qs[k + 1])))
+            k += 2
+        else:
+            out.append(qs[k])
+            k += 1
+    return out
+
+
+def _lift(x: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(U0, U1) complex polynomials of least degree with P_S(U0, U1) proportional to x (Dahl eq. (4):
+    U1/U0 = (x0 - x3)/(x1 + i x2) = (x1 - i x2)/(x0 + x3), U0 = gcd(x0 + x3, x1 + i x2)), found as the
+    null vector (SVD) of the linear system ``U1 (x0 + x3) = U0 (x1 - i x2)``,
+    ``U1 (x1 + i x2) = U0 (x0 - x3)`` for the smallest degree with one."""
+    x0, x1, x2, x3 = (np.atleast_1d(p).astype(complex) for p in x)
+    e = [_padd(x0, x3), _padd(x1, -1j * x2), _padd(x1, 1j * x2), _padd(x0, -x3)]
+    n = max(p.size for p in e) - 1
+    for k in range(0, n + 1):
+        blocks = [[-_conv_matrix(e[1], k), _conv_matrix(e[0], k)], [-_conv_matrix(e[3], k), _conv_matrix(e[2], k)]]
+        a = _stack_rows(blocks, [k + 1, k + 1])
+        _, sv, vt = np.linalg.svd(a)
+        if sv[-1] <= 1e-11 * sv[0]:
+            v = np.conj(vt[-1])
+            return _trim(v[:k + 1]), _trim(v[k + 1:])
+    raise UnsupportedError("Dahl lifting failed: no polynomial lift of a Gauss image was found")
+
+
+def _ps(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> list[np.ndarray]:
+    """Polarised generalised stereographic projection P_S(a, b) (real polynomials), P_S(a, a) = P_S(a):
+    (Re(a0 b0* + a1 b1*), Re(a0 b1* + b0 a1*), Im(a0 b1* + b0 a1*), Re(a0 b0* - a1 b1*))."""
+    a0, a1 = a
+    b0, b1 = b
+    s00 = _pmul(a0, _pconj(b0))
+    s11 = _pmul(a1, _pconj(b1))
+    s01 = _padd(_pmul(a0, _pconj(b1)), _pmul(b0, _pconj(a1)))
+    return [np.real(_padd(s00, s11)), np.real(s01), np.imag(s01), np.real(_padd(s00, -s11))]
+
+
+def _signed_axes() -> list[np.ndarray]:
+    """Signed permutation matrices Q (det +1) sending each of +-e1, +-e2, +-e3 to e3."""
+    out = []
+    for k in range(3):
+        for sgn in (1.0, -1.0):
+            i, j = [x for x in range(3) if x != k]
+            q = np.zeros((3, 3))
+            q[2, k] = sgn
+            q[0, i] = 1.0
+            q[1, j] = sgn
+            if np.linalg.det(q) < 0:
+                q[0] = -q[0]
+            out.append(q)
+    return out
+
+
+def _dahl_piece(num: dict, h: float, orientation: str, t0: float, t1: float) -> list[list[np.ndarray]]:
+    """The three homogeneous v-control columns (lists of 4 real power polynomials in s) of one piece.
+
+    ``num``: power polynomials in s on the piece: A (3), W, ar, br (spine A/W, radius ar/br), P, Wp
+    (start), Q, Wq (end)."""
+    A, W, ar, br = num["A"], num["W"], num["ar"], num["br"]
+
+    def gauss(Pc, Wc):
+        # N = (c - m)/r = (P W - A Wc) br / (Wc W ar): homogeneous (x0; x)
+        vec = [_pmul(_padd(_pmul(Pc[k], W), -_pmul(A[k], Wc)), br) for k in range(3)]
+        x0 = _pmul(Wc, W, ar)
+        xs = _cancel_real([_trim(p) for p in [x0] + vec])
+        s = np.sign(_P.polyval(0.5, xs[0]))
+        return [s * p for p in xs]
+
+    alpha = gauss(num["P"], num["Wp"])
+    beta = gauss(num["Q"], num["Wq"])
+    # B = delta (r', m'): the circle of Gauss images is B0 x0 + B.x = 0
+    Wd = _pder(W) / h
+    brd = _pder(br) / h
+    rp = _padd(_pmul(_pder(ar) / h, br), -_pmul(ar, brd))
+    B0 = _pmul(rp, W, W)
+    Bv = [_pmul(_padd(_pmul(_pder(A[k]) / h, W), -_pmul(A[k], Wd)), br, br) for k in range(3)]
+    Bs = _cancel_real([_trim(p) for p in [B0] + Bv])
+    # choose the pole to single out: keep both end point curves away from -e3 after rotation
+    ss = np.linspace(0.0, 1.0, 33)
+    na = np.stack([_P.polyval(ss, p) for p in alpha[1:]], -1) / _P.polyval(ss, alpha[0])[:, None]
+    nb = np.stack([_P.polyval(ss, p) for p in beta[1:]], -1) / _P.polyval(ss, beta[0])[:, None]
+    gap = np.linalg.norm(na - nb, axis=-1)
+    if gap.max() <= 1e-9:
+        raise UnsupportedError(f"dahl_patch: the start and end curves coincide on t in [{t0:.12g}, {t1:.12g}]; "
+                               f"there is no arc between them")
+    best = max(_signed_axes(), key=lambda q: min((na @ q[2]).min(), (nb @ q[2]).min()))
+    if min((na @ best[2]).min(), (nb @ best[2]).min()) <= -0.9:
+        raise UnsupportedError(f"Dahl lifting: no coordinate pole avoids the arc end points on "
+                               f"t in [{t0:.12g}, {t1:.12g}]")
+
+    def rot(x):
+        return [x[0]] + [_padd(*[best[i, k] * x[1 + k] for k in range(3)]) for i in range(3)]
+
+    ra, rb, rB = rot(alpha), rot(beta), rot(Bs)
+    X = _lift(ra)
+    Y = _lift(rb)
+    M00, M11 = _padd(rB[0], rB[3]), _padd(rB[0], -rB[3])
+    M01, M10 = _padd(rB[1], 1j * rB[2]), _padd(rB[1], -1j * rB[2])
+    MY0 = _padd(_pmul(M00, Y[0]), _pmul(M01, Y[1]))
+    MY1 = _padd(_pmul(M10, Y[0]), _pmul(M11, Y[1]))
+    qxy = _trim(_padd(_pmul(_pconj(X[0]), MY0), _pmul(_pconj(X[1]), MY1)))
+    # Re(lam0* lam1 X^H M Y) = 0 keeps the line's image in the plane B.x = 0: mu = lam0* lam1 = i conj(q)
+    mu = 1j * _pconj(qxy)
+    if np.max(np.abs(mu)) == 0:
+        raise UnsupportedError(f"Dahl lifting coefficient vanishes identically on t in [{t0:.12g}, {t1:.12g}] "
+                               f"(end points coincide or the lifting degenerates)")
+    mu = _cancel_real([mu])[0]
+    roots = _roots(mu)
+    near = roots[(np.abs(roots.imag) <= 1e-7 * max(1.0, float(np.max(np.abs(roots), initial=1.0))))
+                 & (roots.real >= -1e-9) & (roots.real <= 1 + 1e-9)]
+    if near.size:
+        raise UnsupportedError(f"Dahl lifting coefficient vanishes at t = {t0 + near[0].real * h:.12g}: the "
+                               f"arc end points meet there")
+    k = roots.size
+    dX, dY = X[0].size - 1, Y[0].size - 1
+    dX = max(dX, X[1].size - 1)
+    dY = max(dY, Y[1].size - 1)
+    k0 = int(np.clip(round((k + dY - dX) / 2), 0, k))
+    # lam1 gets k - k0 roots; lam0* = mu / lam1 by exact division, so that lam0* lam1 = mu even where
+    # roots are clustered (their errors cancel in the quotient)
+    l1 = np.ones(1, dtype=complex)
+    for z in roots[np.argsort(np.abs(roots))][k0:]:
+        l1 = _pmul(l1, np.array([-z, 1.0]))
+    l0c = _divide_exact(mu, l1, 1e-11) if l1.size > 1 else mu
+    if l0c is None:
+        raise UnsupportedError(f"Dahl lifting coefficient could not be split on t in [{t0:.12g}, {t1:.12g}]")
+    lam0 = _pconj(l0c)
+    a = (_pmul(lam0, X[0]), _pmul(lam0, X[1]))
+    b = (_pmul(l1, Y[0]), _pmul(l1, Y[1]))
+    cols = [_ps(a, a), _ps(a, b), _ps(b, b)]
+    # which arc: the direction of the tangent at v = 0 about m' decides (homogeneous derivative
+    # x0(0) X'(0) - X(0) x0'(0) is 2 (c0_0 c1 - c1_0 c0) for the Bernstein columns c0, c1)
+    sm = 0.5
+    c0 = np.array([_P.polyval(sm, p) for p in cols[0]])
+    c1 = np.array([_P.polyval(sm, p) for p in cols[1]])
+    tan = c0[0] * c1[1:] - c1[0] * c0[1:]
+    n_a = np.array([_P.polyval(sm, p) for p in ra[1:]]) / _P.polyval(sm, ra[0])
+    n_b = np.array([_P.polyval(sm, p) for p in rb[1:]]) / _P.polyval(sm, rb[0])
+    axis = best @ np.array([_P.polyval(sm, _padd(_pmul(_pder(A[k]) / h, W), -_pmul(A[k], Wd))) for k in range(3)])
+    positive = np.dot(np.cross(n_a, tan), axis) > 0
+    if orientation == "short":
+        want = np.dot(np.cross(n_a, n_b), axis) > 0
+        # the shorter arc must keep its turning sense over the whole piece (it flips at 180 degrees)
+        mps = np.stack([_P.polyval(ss, _padd(_pmul(_pder(A[k]) / h, W), -_pmul(A[k], Wd))) for k in range(3)], -1)
+        e = mps / np.linalg.norm(mps, axis=-1, keepdims=True)
+        turn = np.sum(np.cross(na, nb) * e, -1)
+        # angle on the circle about its centre (N.e) e: a sense change is fine through 0 degrees (the
+        # curves meet), not through 180
+        ca = na - np.sum(na * e, -1, keepdims=True) * e
+        cb = nb - np.sum(nb * e, -1, keepdims=True) * e
+        flip = np.flatnonzero((np.sign(turn[:-1]) != np.sign(turn[1:])) | (turn[:-1] == 0))
+        bad = [j for j in flip if np.sum(ca[j] * cb[j]) + np.sum(ca[j + 1] * cb[j + 1]) < 0]
+        if bad:
+            i = bad[0]
+            d = turn[i] - turn[i + 1]
+            s_star = ss[i] + (ss[i + 1] - ss[i]) * (turn[i] / d if d != 0 else 0.0)
+            raise BadInputError(f"dahl_patch: the arc between start and end reaches 180 degrees near t = "
+                                f"{t0 + s_star * h:.6g}, so the shorter arc is not defined there; use "
+                                f"orientation='positive' or 'negative'")
+    else:
+        want = orientation == "positive"
+    if want != positive:
+        b = (-b[0], -b[1])
+        cols = [_ps(a, a), _ps(a, b), _ps(b, b)]
+    # undo the rotation on the vector part; F = m + r N homogeneous: (A br x0 + ar W x ; W br x0)
+    out = []
+    for c in cols:
+        xv = [_padd(*[best[i, k] * c[1 + i] for i in range(3)]) for k in range(3)]
+        hom = [_padd(_pmul(A[k], br, c[0]), _pmul(ar, W, xv[k])) for k in range(3)] + [_pmul(W, br, c[0])]
+        out.append(hom)
+    flat = _cancel_real([p for c in out for p in c])
+    out = [flat[4 * j:4 * j + 4] for j in range(3)]
+    if _P.polyval(0.5, out[0][3]) < 0:  # a cancelled real factor may be negative on the piece
+        out = [[-p for p in c] for c in out]
+    return out
+
+
+def _match_joins(rows: list) -> list:
+    """Scale the v-columns of each piece by ``sig rho^j`` (sig, rho > 0: a homogeneous factor and a
+    Moebius reparametrisation in v) so that it continues the previous piece as a homogeneous patch."""
+    out = [rows[0]]
+    for a, b, (p,) in rows[1:]:
+        left = out[-1][2][0][-1]  # (3, 4) homogeneous columns at the join
+        right = p[0]
+        sig = left[0, 3] / right[0, 3]
+        rho2 = left[2, 3] / (right[2, 3] * sig)
+        if not (sig > 0 and rho2 > 0):
+            out.append((a, b, [p]))
+            continue
+        scale = sig * math.sqrt(rho2) ** np.arange(3)
+        out.append((a, b, [p * scale[None, :, None]]))
+    return out
+
+
+def _dahl_rows(canal: CanalSurface, start: NurbsCurve, end: NurbsCurve, orientation: str) -> list:
+    a, b = canal.domain
+    law = canal.radius if isinstance(canal.radius, NurbsCurve) else None
+    ks = [canal.spine.knots, start.knots, end.knots] + ([law.knots] if law is not None else [])
+    breaks = _union_breaks(ks, a, b)
+    sp, s0, s2 = (_pieces_on(c, breaks) for c in (canal.spine, start, end))
+    lp = _pieces_on(law, breaks) if law is not None else None
+    rows = []
+    for i in range(breaks.size - 1):
+        h = breaks[i + 1] - breaks[i]
+        num = {"A": [_bern_to_power(sp[i][0][:, k]) for k in range(3)], "W": _bern_to_power(sp[i][1]),
+               "P": [_bern_to_power(s0[i][0][:, k]) for k in range(3)], "Wp": _bern_to_power(s0[i][1]),
+               "Q": [_bern_to_power(s2[i][0][:, k]) for k in range(3)], "Wq": _bern_to_power(s2[i][1])}
+        if law is None:
+            num["ar"], num["br"] = np.array([float(canal.radius)]), np.ones(1)
+        else:
+            num["ar"], num["br"] = _bern_to_power(lp[i][0][:, 0]), _bern_to_power(lp[i][1])
+        cols = _dahl_piece(num, h, orientation, breaks[i], breaks[i + 1])
+        deg = max(p.size for c in cols for p in c) - 1
+        patch = np.stack([np.stack([_power_to_bern(p, deg) for p in c], axis=-1) for c in cols], axis=1)
+        rows.append((breaks[i], breaks[i + 1], [patch]))
+    return _match_joins(rows)
+
+
+def _split_v(rows: list, k: int) -> tuple[list, list[float]]:
+    """Split every row's single v-patch (quadratic in v) into k equal v-pieces (homogeneous)."""
+    vb = list(np.linspace(0.0, 1.0, k + 1))
+    out = []
+    for a, b, (patch,) in rows:
+        pieces = [np.swapaxes(bezier.restrict(np.swapaxes(patch, 0, 1), vb[j], vb[j + 1]), 0, 1)
+                  for j in range(k)]
+        out.append((a, b, pieces))
+    return out, vb
+
+
+def _check_dahl(canal: CanalSurface, surf: NurbsSurface, start: NurbsCurve, end: NurbsCurve) -> None:
+    err, _ = canal_identity_error(canal, surf, 33)
+    t = canal.sample_parameters(8)
+    gap = max(float(np.max(np.abs(surf.evaluate(t, np.zeros_like(t)) - start.evaluate(t)))),
+              float(np.max(np.abs(surf.evaluate(t, np.ones_like(t)) - end.evaluate(t)))))
+    scale = max(1.0, float(np.max(np.abs(canal.spine.poles))))
+    if max(err, gap) > 1e-9 * scale:
+        raise UnsupportedError(f"Dahl's construction lost accuracy here (canal identity violation {err:.3g}, "
+                               f"boundary gap {gap:.3g}); use canal_arc_surface")
+
+
+def dahl_patch(spine: NurbsCurve, radius: float | NurbsCurve, start: NurbsCurve, end: NurbsCurve,
+               orientation: str = "short") -> NurbsSurface:
+    """Dahl's minimal-bidegree rational canal patch between two rational curves on the characteristic
+    circles (Dahl, MMCS 2012, Alg. 1 and 2; digest section B).
+
+    Per Bezier piece (power basis in the piece parameter s in [0, 1]): the Gauss images
+    ``alpha = (c0 - m)/r``, ``beta = (c1 - m)/r`` as homogeneous real polynomials (common real factors
+    cancelled) are lifted to ``X, Y`` in CP^1 by eq. (4) ``L(x) = (U0, U0 (x0 - x3)/(x1 + i x2))``,
+    ``U0 = gcd(x0 + x3, x1 + i x2)``, computed without roots as the least-degree null vector of the
+    linear conditions ``U1/U0 = (x1 - i x2)/(x0 + x3) = (x0 - x3)/(x1 + i x2)`` (SVD); the coordinates
+    are first turned by a signed permutation so that no end point comes near the singled-out pole
+    (0, 0, -1), Dahl's Remark 3.  Common real factors are likewise found as null vectors of
+    ``q_i p_0 = q_0 p_i`` and accepted only by exact division.  The line ``V = (1 - v) lam0 X + v lam1 Y`` is mapped by
+    ``P_S(U0, U1) = (|U0|^2 + |U1|^2, 2 Re U0 U1*, 2 Im U0 U1*, |U0|^2 - |U1|^2)``; with
+    ``M`` the Hermitian form of the circle's plane ``B0 x0 + B.x = 0``, ``B = delta (r', m')``,
+    ``P_S(V)`` stays in that plane iff ``Re(lam0* lam1 X^H M Y) = 0``: ``lam0* lam1 = i conj(X^H M Y)``
+    up to a real factor (the content of Dahl's eq. (5)/(6), here derived directly so that antipodal
+    end points need no special case); real factors are removed and the roots split evenly between
+    lam0 and lam1 (Alg. 1 step 2); the sign picks the arc.  ``F = m + r N``.  Common real factors of the
+    homogeneous patch are cancelled; each piece's v-columns are scaled by ``sig rho^j`` (a constant
+    factor and Moebius shift) to continue the previous piece, and one global Moebius shift balances
+    the end weights.
+
+    ``orientation``: ``"short"`` (the shorter arc, as canal_arc_surface; must stay below 180 degrees),
+    ``"positive"`` / ``"negative"`` (turning positively / negatively about m' from start to end; any
+    angle below 360 degrees).  u = spine parameter, v in [0, 1] (v-pieces added where a middle weight
+    is not positive), C0 knots at the input knots.  The result is checked by the canal identities and
+    the boundary curves (UnsupportedError if the numerics fail, with the reason); UnsupportedError also
+    where the lifting degenerates (end points meeting, u-degree above 25).
+    """
+    canal = spine if isinstance(spine, CanalSurface) else CanalSurface(spine, radius)
+    if orientation not in ("short", "positive", "negative"):
+        raise BadInputError(f"orientation must be 'short', 'positive' or 'negative', got {orientation!r}")
+    _check_on_circles(canal, start, "start")
+    _check_on_circles(canal, end, "end")
+    rows = _dahl_rows(canal, start, end, orientation)
+    # balance the end weights by one Moebius reparametrisation in v (column j times rho^j, the same rho
+    # on every piece so that the pieces still join)
+    s9 = np.linspace(0.0, 1.0, 9)
+    ratios = np.concatenate([bezier.de_casteljau(p[:, 0, -1], s9) / bezier.de_casteljau(p[:, 2, -1], s9)
+                             for _, _, (p,) in rows])
+    if np.all(ratios > 0):
+        rho = math.sqrt(float(np.exp(np.mean(np.log(ratios)))))
+        rows = [(a, b, [p * (rho ** np.arange(3))[None, :, None]]) for a, b, (p,) in rows]
+    for k in (1, 2, 4, 8):
+        split, vb = _split_v(rows, k)
+        # a middle weight function that is not clearly positive (a half circle has w1 = 0) needs v-pieces
+        s65 = np.linspace(0.0, 1.0, 65)
+        if k < 8 and any(np.min(bezier.de_casteljau(p[:, 1, -1], s65)) <= 1e-9 * np.max(np.abs(p[..., -1]))
+                         for _, _, ps in split for p in ps):
+            continue
+        try:
+            surfaces = _assemble(split, vb)
+            break
+        except BadInputError as exc:
+            if k == 8:
+                raise UnsupportedError(f"dahl_patch: no positive-weight form with {k} v-pieces ({exc})") from None
+    surf = _one(surfaces, "dahl_patch")
+    _check_dahl(canal, surf, start, end)
+    return surf
+
+
+def _antipode_curve(canal: CanalSurface, c: NurbsCurve) -> NurbsCurve:
+    """The point opposite c on each characteristic circle, ``2 C - c`` with
+    ``C = m + ((c - m).m'/|m'|^2) m'`` (formula (3) with sig = 0; ``2 m - c`` for a constant radius),
+    exact per Bezier piece."""
+    a, b = canal.domain
+    breaks = _union_breaks([canal.spine.knots, c.knots], a, b)
+    sp, cp = _pieces_on(canal.spine, breaks), _pieces_on(c, breaks)
+    ctrls = []
+    for i in range(breaks.size - 1):
+        h = breaks[i + 1] - breaks[i]
+        (A, B), W = _common_denominator([sp[i], cp[i]])
+        if not isinstance(canal.radius, NurbsCurve):  # r' = 0: C = m
+            num, den = _add(2.0 * A, -B), W
+        else:
+            E = _quotient_numerator(A, W, h)
+            G = _dot(E, E)
+            Dn = _add(B, -A)
+            # 2C - c = (2 A G + 2 (Dn.E) E - B G) / (W G)
+            num = _add(_vmul(G, 2.0 * A), _vmul(2.0 * _dot(Dn, E), E), -_vmul(G, B))
+            den = _mul(W, G)
+        deg = max(num.shape[0], den.shape[0]) - 1
+        ctrls.append(np.concatenate([_elev(num, deg), _elev(den, deg)[:, None]], axis=1))
+    deg = max(x.shape[0] for x in ctrls) - 1
+    ctrls = [_elev(x, deg) for x in ctrls]
+    poles = np.concatenate([ctrls[0]] + [x[1:] for x in ctrls[1:]])
+    mults = [deg + 1] + [deg] * (len(ctrls) - 1) + [deg + 1]
+    w = poles[:, -1]
+    if np.any(w <= 0):
+        raise UnsupportedError("the antipodal curve has a non-positive weight")
+    return NurbsCurve(deg, breaks, mults, poles[:, :-1] / w[:, None], w)
+
+
+def dahl_full_circle(spine: NurbsCurve, radius: float | NurbsCurve, touching: NurbsCurve
+                     ) -> tuple[NurbsSurface, NurbsSurface]:
+    """The whole canal surface as two Dahl patches (:func:`dahl_patch`, orientation "positive"):
+    from the touching curve c to its antipode ``2 C - c`` on each characteristic circle and back,
+    each half turning positively about m' (v = 0 on c for the first, on the antipode for the second).
+    UnsupportedError where the construction does not apply (see dahl_patch)."""
+    canal = spine if isinstance(spine, CanalSurface) else CanalSurface(spine, radius)
+    _check_on_circles(canal, touching, "touching")
+    anti = _antipode_curve(canal, touching)
+    return (dahl_patch(canal, None, touching, anti, "positive"),
+            dahl_patch(canal, None, anti, touching, "positive"))
 
 
 # --------------------------------------------------------------------------- approximation (item 4)

@@ -526,3 +526,286 @@ def test_dupin_cyclide_matches_occ_and_rejects_bad_parameters():
     for args in ((5.0, 3.0, 2.0), (5.0, 2.0, 6.0), (float("nan"), 1.0, 2.0)):
         with pytest.raises(BadInputError):
             dupin_cyclide(*args)
+
+
+# --------------------------------------------------------------------------- Dahl's (n, 2) patches
+
+from kernel.canal import dahl_full_circle, dahl_patch  # noqa: E402
+
+
+def ex2_on(a, b):
+    spine = bezier_through(lambda t: [t, t / 2, t * t / 4], 2, a, b)
+    radius = bezier_through(lambda t: [1 - t / 2], 1, a, b)
+    c = bezier_through(lambda t: [t, 1.0, t * t / 4], 2, a, b)  # C_x+: N = (0, 1, 0)
+    # the C_z+ contour of the paper (N.e_z = 0 and N.m' = -r' = 1/2): N = (4/5, -3/5, 0), through the
+    # paper's points (1/5, -7/5, 1/4) at t = -1 and (4/5, -3/5, 0) at t = 0
+    cz = bezier_through(lambda t: [t + 0.8 * (1 - t / 2), t / 2 - 0.6 * (1 - t / 2), t * t / 4], 2, a, b)
+    return spine, radius, c, cz
+
+
+def ex2_identities(s):
+    return identities(s, ex2_m, ex2_mp, lambda t: 1 - t / 2, lambda t: -0.5 + 0 * t)
+
+
+def ex2_angle(t, x):
+    """Rotation angle of x about the spine tangent at t, measured from c(t) = (t, 1, t^2/4), in
+    [0, 2 pi)."""
+    e = ex2_mp(t) / np.linalg.norm(ex2_mp(t), axis=-1, keepdims=True)
+    d = x - ex2_m(t)
+    d0 = np.stack([np.zeros_like(t), 1 - t / 2, np.zeros_like(t)], -1)
+    d = d - np.sum(d * e, -1, keepdims=True) * e
+    d0 = d0 - np.sum(d0 * e, -1, keepdims=True) * e
+    a = np.arctan2(np.sum(np.cross(d0, d) * e, -1), np.sum(d * d0, -1))
+    return np.mod(a + 1e-9, 2 * math.pi) - 1e-9  # c itself at 0, not 2 pi
+
+
+def test_dahl_ex2_between_two_contours_is_degree_4_where_the_arc_construction_is_12():
+    spine, radius, c, cz = ex2_on(-3.0, -1.0)
+    arc = canal_arc_surface(spine, radius, c, cz)
+    s = dahl_patch(spine, radius, c, cz)
+    assert arc.degree == (12, 2)
+    assert s.degree == (4, 2) and s.degree[0] < arc.degree[0] and np.all(s.weights > 0)
+    err, x, uu, vv = ex2_identities(s)
+    assert err < 1e-12
+    t = np.linspace(-3.0, -1.0, 11)
+    assert np.abs(s.evaluate(t, 0 * t) - np.stack([t, np.ones_like(t), t * t / 4], -1)).max() < 1e-13
+    cz_exact = np.stack([t + 0.8 * (1 - t / 2), t / 2 - 0.6 * (1 - t / 2), t * t / 4], -1)
+    assert np.abs(s.evaluate(t, 0 * t + 1) - cz_exact).max() < 1e-13
+    # the same (shorter) arc as canal_arc_surface: angles from c run monotonically from 0 to the end's
+    ang = ex2_angle(uu, x)
+    end = ex2_angle(uu[:, -1], x[:, -1])
+    assert np.all(np.diff(ang, axis=1) > 0) and np.all(end < math.pi)
+    ang_arc = ex2_angle(uu, arc.evaluate(uu, vv))
+    assert np.abs(ang_arc[:, -1] - end).max() < 1e-12
+
+
+def test_dahl_ex2_arc_through_the_antipode_is_one_patch_where_the_arc_construction_fails():
+    """On the whole region t in [-3, 1] the two contours are diametrically opposite on the
+    characteristic circle at t = 0: the shorter-arc construction has a zero weight there, Dahl's
+    patch turning positively about m' passes through 180 degrees with positive weights."""
+    spine, radius, c, cz = ex2_on(A2, B2)
+    with pytest.raises(BadInputError, match="180 degrees"):
+        canal_arc_surface(spine, radius, c, cz)
+    s = dahl_patch(spine, radius, c, cz, orientation="positive")
+    assert s.degree == (4, 2) and np.all(s.weights > 0)
+    err, x, uu, vv = ex2_identities(s)
+    assert err < 1e-12
+    ang = np.unwrap(ex2_angle(uu, x), axis=1)
+    assert np.all(np.diff(ang, axis=1) > 0)
+    i0 = int(np.argmin(np.abs(uu[:, 0])))  # t = 0: the end is at exactly 180 degrees
+    assert ang[i0, -1] == pytest.approx(math.pi, abs=1e-12)
+    assert ang[0, -1] < math.pi < ang[-1, -1]
+    neg = dahl_patch(spine, radius, c, cz, orientation="negative")
+    err, x, *_ = ex2_identities(neg)
+    assert err < 1e-12
+    assert np.all(np.diff(np.unwrap(ex2_angle(uu, x), axis=1), axis=1) < 0)
+
+
+def ex2_rotated(sig, a=A2, b=B2):
+    """The touching curve c rotated by formula (3) with a constant sigma: a rational quartic on the
+    characteristic circles, rotation angle 2 atan2(|m'|, sig) varying with t."""
+    def hom(t):
+        m, mp = np.array([t, t / 2, t * t / 4]), np.array([1, 0.5, t / 2])
+        d = np.array([0.0, 1 - t / 2, 0.0])
+        g = mp @ mp
+        num = m * (sig * sig + g) + (sig * sig - g) * d + 2 * (d @ mp) * mp + 2 * sig * np.cross(mp, d)
+        return list(num) + [sig * sig + g]
+    return bezier_through(hom, 4, a, b, rational=True)
+
+
+@pytest.mark.parametrize("sig", [1.0, -2.0])
+def test_dahl_ex2_to_a_rational_rotated_touching_curve(sig):
+    spine, radius, c, _ = ex2_on(A2, B2)
+    e = ex2_rotated(sig)
+    with pytest.raises(UnsupportedError, match="u-degree 72"):
+        canal_arc_surface(spine, radius, c, e)
+    s = dahl_patch(spine, radius, c, e)
+    assert s.degree == (4, 2) and np.all(s.weights > 0)
+    err, x, uu, vv = ex2_identities(s)
+    assert err < 1e-12
+    t = np.linspace(A2, B2, 9)
+    assert np.abs(s.evaluate(t, 0 * t + 1) - e.evaluate(t)).max() < 1e-13
+    # the shorter arc: |angle| = 2 atan2(|m'|, sig) or its complement, below pi
+    ang = ex2_angle(uu[:, -1], x[:, -1])
+    want = np.mod(2 * np.arctan2(np.linalg.norm(ex2_mp(uu[:, -1]), axis=-1), sig), 2 * math.pi)
+    assert np.abs(ang - want).max() < 1e-11
+    mid = ex2_angle(uu[:, 18], x[:, 18])
+    assert np.all((mid < ang) if sig > 0 else (mid > ang))
+
+
+def test_dahl_full_circle_of_ex2_is_two_4_2_patches():
+    spine, radius, c, _ = ex2_on(A2, B2)
+    first, second = dahl_full_circle(spine, radius, c)
+    for s in (first, second):
+        assert s.degree == (4, 2) and np.all(s.weights > 0)
+        err, *_ = ex2_identities(s)
+        assert err < 1e-12
+    t = np.linspace(A2, B2, 9)
+    c_t = np.stack([t, np.ones_like(t), t * t / 4], -1)
+    m, mp = ex2_m(t), ex2_mp(t)
+    centre = m + (np.sum((c_t - m) * mp, -1) / np.sum(mp * mp, -1))[:, None] * mp
+    assert np.abs(first.evaluate(t, 0 * t) - c_t).max() < 1e-13
+    assert np.abs(first.evaluate(t, 0 * t + 1) - (2 * centre - c_t)).max() < 1e-12
+    assert np.abs(second.evaluate(t, 0 * t) - (2 * centre - c_t)).max() < 1e-12
+    assert np.abs(second.evaluate(t, 0 * t + 1) - c_t).max() < 1e-13
+    tt = np.full(201, -1.3)
+    v = np.linspace(0, 1, 201)
+    a1 = np.unwrap(ex2_angle(tt, first.evaluate(tt, v)))
+    a2 = np.unwrap(ex2_angle(tt, second.evaluate(tt, v)))
+    assert np.all(np.diff(a1) > 0) and a1[0] == pytest.approx(0, abs=1e-12) and a1[-1] == pytest.approx(math.pi)
+    assert np.all(np.diff(a2) > 0) and a2[0] == pytest.approx(math.pi) and a2[-1] == pytest.approx(2 * math.pi)
+
+
+def torus_residual(x, centre, rc, r):
+    rho = np.hypot(x[..., 0] - centre[0], x[..., 1] - centre[1])
+    return np.abs(np.hypot(rho - rc, x[..., 2] - centre[2]) - r)
+
+
+def test_dahl_torus_arc_is_biquadratic_where_the_arc_construction_is_sextic():
+    centre, rc, r = np.array([1.0, -2.0, 0.5]), 3.0, 0.75
+    cs = circle_spine(centre, rc)
+    top = cs.with_poles(cs.poles + r * np.array([0.0, 0.0, 1.0]))
+    out = cs.with_poles(centre + (cs.poles - centre) * (1 + r / rc))
+    arc = canal_arc_surface(cs, r, top, out)
+    s = dahl_patch(cs, r, top, out)
+    assert arc.degree == (6, 2) and s.degree == (2, 2) and np.all(s.weights > 0)
+    (a, b), (c, d) = s.domain
+    uu, vv = np.meshgrid(np.linspace(a, b, 61), np.linspace(c, d, 21), indexing="ij")
+    x = s.evaluate(uu, vv)
+    assert torus_residual(x, centre, rc, r).max() < 1e-12 * rc
+    # the quarter meridian from the top to the outer equator, at the spine's own angle
+    ang = np.arctan2(x[..., 1] - centre[1], x[..., 0] - centre[0])
+    ref = np.arctan2(cs.evaluate(uu[:, 0])[:, 1] - centre[1], cs.evaluate(uu[:, 0])[:, 0] - centre[0])
+    assert np.abs(np.angle(np.exp(1j * (ang - ref[:, None])))).max() < 1e-12
+    rho = np.hypot(x[..., 0] - centre[0], x[..., 1] - centre[1])
+    assert rho.min() > rc - 1e-12 and x[..., 2].min() > centre[2] - 1e-12
+    first, second = dahl_full_circle(cs, r, top)
+    for f in (first, second):
+        assert f.degree == (4, 2) and np.all(f.weights > 0)
+        assert torus_residual(f.evaluate(uu, vv), centre, rc, r).max() < 1e-12 * rc
+    # v = 1/2 of each half: the outer / inner equator
+    mid1 = np.hypot(*(first.evaluate(uu[:, 0], 0 * uu[:, 0] + 0.5)[:, :2] - centre[:2]).T)
+    mid2 = np.hypot(*(second.evaluate(uu[:, 0], 0 * uu[:, 0] + 0.5)[:, :2] - centre[:2]).T)
+    assert mid1.min() > rc and mid2.max() < rc
+
+
+def test_dahl_pipe_along_an_ellipse():
+    """The equal-cylinder tee: a pipe of radius 1/4 along an ellipse, between the two cylinders'
+    touching curves (same degree as canal_arc_surface here), and the full pipe from the antipodal
+    touching curves m +- r n_plane (Gauss images antipodal on the sphere: Dahl's eq. (6) case)."""
+    spine, c1, c2 = tee_data()
+    arc = canal_arc_surface(spine, 0.25, c1, c2)
+    s = dahl_patch(spine, 0.25, c1, c2)
+    assert arc.degree == (6, 2) and s.degree == (6, 2) and np.all(s.weights > 0)
+
+    # the ellipse NURBS is not parametrised by the angle: m and m' from the spine NURBS itself
+    err, x, uu, vv = identities(s, spine.evaluate, lambda t: spine.derivatives(t, 1)[1], lambda t: 0.25 + 0 * t,
+                                lambda t: 0 * t)
+    assert err < 1e-12
+    t = np.linspace(0, 2 * math.pi, 13)
+    assert np.abs(s.evaluate(t, 0 * t) - c1.evaluate(t)).max() < 1e-13
+    assert np.abs(s.evaluate(t, 0 * t + 1) - c2.evaluate(t)).max() < 1e-13
+    cyl1, cyl2 = Cylinder((0, 0, 0), (1, 0, 0), 1.0), Cylinder((0, 0, 0), (0, 1, 0), 1.0)
+    assert cyl1.signed_distance(x).min() > -1e-12 and cyl2.signed_distance(x).min() > -1e-12
+    n = np.array([1.0, -1.0, 0.0]) / math.sqrt(2)
+    up, down = spine.with_poles(spine.poles + 0.25 * n), spine.with_poles(spine.poles - 0.25 * n)
+    for orientation in ("positive", "negative"):
+        half = dahl_patch(spine, 0.25, up, down, orientation=orientation)
+        assert half.degree == (4, 2) and np.all(half.weights > 0)
+        err, *_ = identities(half, spine.evaluate, lambda t: spine.derivatives(t, 1)[1],
+                             lambda t: 0.25 + 0 * t, lambda t: 0 * t)
+        assert err < 1e-12
+    with pytest.raises(BadInputError, match="orientation"):
+        dahl_patch(spine, 0.25, up, down, orientation="short side")
+
+
+def test_dahl_refuses_meeting_boundary_curves_and_curves_off_the_circles():
+    spine, radius, c, cz = ex2_on(A2, B2)
+    with pytest.raises(UnsupportedError, match="coincide"):
+        dahl_patch(spine, radius, c, c)
+    off = bezier_through(lambda t: [t, 1.1, t * t / 4], 2, A2, B2)
+    with pytest.raises(BadInputError, match="not on the characteristic circles"):
+        dahl_patch(spine, radius, c, off)
+
+
+def test_dahl_lifting_through_the_singled_out_pole_and_the_full_ellipse_pipe():
+    """Gauss images through (0, 0, -1), the point the lifting (4) singles out (Dahl's Remark 3): a torus
+    patch from the bottom circle to the outer equator; and the full pipe along the ellipse as two Dahl
+    halves from a cylinder's touching curve."""
+    centre, rc, r = np.array([0.0, 0.0, 0.0]), 2.0, 0.5
+    cs = circle_spine(centre, rc)
+    bottom = cs.with_poles(cs.poles - r * np.array([0.0, 0.0, 1.0]))
+    out = cs.with_poles(centre + (cs.poles - centre) * (1 + r / rc))
+    s = dahl_patch(cs, r, bottom, out)
+    assert s.degree == (2, 2) and np.all(s.weights > 0)
+    (a, b), (c, d) = s.domain
+    uu, vv = np.meshgrid(np.linspace(a, b, 61), np.linspace(c, d, 21), indexing="ij")
+    x = s.evaluate(uu, vv)
+    assert torus_residual(x, centre, rc, r).max() < 1e-12 * rc
+    assert np.abs(s.evaluate(uu[:, 0], vv[:, 0]) - bottom.evaluate(uu[:, 0])).max() < 1e-13
+    assert x[..., 2].max() < 1e-12 and np.hypot(x[..., 0], x[..., 1]).min() > rc - 1e-12
+    spine, c1, _ = tee_data()
+    halves = dahl_full_circle(spine, 0.25, c1)
+    for h in halves:
+        assert h.degree == (4, 2) and np.all(h.weights > 0)
+        err, *_ = identities(h, spine.evaluate, lambda t: spine.derivatives(t, 1)[1], lambda t: 0.25 + 0 * t,
+                             lambda t: 0 * t)
+        assert err < 1e-11
+
+
+@pytest.mark.parametrize("case", ["ex2", "tee"])
+def test_occ_evaluates_the_same_dahl_patch(case):
+    from freecad_blendspline.backends import get_backend
+
+    if case == "ex2":
+        spine, radius, c, cz = ex2_on(A2, B2)
+        s = dahl_patch(spine, radius, c, cz, orientation="positive")
+        m, r = ex2_m, (lambda t: 1 - t / 2)
+    else:
+        spine, c1, c2 = tee_data()
+        s = dahl_patch(spine, 0.25, c1, c2)
+        m, r = spine.evaluate, (lambda t: 0.25 + 0 * t)
+    backend = get_backend("ocp")
+    native = backend.surface_to_native(s)
+    rng = np.random.default_rng(7)
+    (a, b), (c0, d0) = s.domain
+    u, v = rng.uniform(a, b, 80), rng.uniform(c0, d0, 80)
+    occ = backend.evaluate_surface(native, u, v)
+    assert np.abs(occ - s.evaluate(u, v)).max() < 1e-12 * max(1.0, np.abs(occ).max())
+    assert np.abs(np.linalg.norm(occ - m(u), axis=-1) - r(u)).max() < 1e-12
+
+
+def test_dahl_shorter_arc_through_180_degrees_is_refused_with_the_parameter():
+    spine, radius, c, cz = ex2_on(A2, B2)
+    with pytest.raises(BadInputError, match=r"180 degrees near t = .*orientation='positive'") as info:
+        dahl_patch(spine, radius, c, cz)
+    t_named = float(str(info.value).split("near t = ")[1].split(",")[0])
+    assert abs(t_named) < 0.02  # the contours are opposite exactly at t = 0
+
+
+def test_dahl_ex1_cubic_spine_between_its_contours():
+    """Bizzarri-Lavicka Ex. 1 (m = (t^3, t, t), r = t, contours (t^3, 0, t) and (t^3, t, 0)) on
+    t in [1/2, 2]: Dahl's patch is (5, 2) where the arc construction is (21, 2)."""
+    a, b = 0.5, 2.0
+    sp = bezier_through(lambda t: [t ** 3, t, t], 3, a, b)
+    rad = bezier_through(lambda t: [t], 1, a, b)
+    c1 = bezier_through(lambda t: [t ** 3, 0.0, t], 3, a, b)
+    c2 = bezier_through(lambda t: [t ** 3, t, 0.0], 3, a, b)
+    assert canal_arc_surface(sp, rad, c1, c2).degree == (21, 2)
+    s = dahl_patch(sp, rad, c1, c2)
+    assert s.degree == (5, 2) and np.all(s.weights > 0)
+
+    def m(t):
+        return np.stack([t ** 3, t, t], -1)
+
+    def mp(t):
+        return np.stack([3 * t * t, 1 + 0 * t, 1 + 0 * t], -1)
+
+    err, *_ = identities(s, m, mp, lambda t: t, lambda t: 1 + 0 * t)
+    assert err < 1e-12
+    t = np.linspace(a, b, 7)
+    assert np.abs(s.evaluate(t, 0 * t + 1) - np.stack([t ** 3, t, 0 * t], -1)).max() < 1e-12
+    for half in dahl_full_circle(sp, rad, c1):
+        assert half.degree == (7, 2) and np.all(half.weights > 0)
+        err, *_ = identities(half, m, mp, lambda t: t, lambda t: 1 + 0 * t)
+        assert err < 1e-12
