@@ -843,9 +843,14 @@ def _proportional_vectors(a: np.ndarray, b: np.ndarray) -> float | None:
 
 
 def _bezier_pieces_to_curve(breaks: np.ndarray, pieces: list[np.ndarray]) -> NurbsCurve:
-    """A C0 NURBS curve from homogeneous Bezier pieces (each (p+1, 4)) sharing their end poles."""
+    """A C0 NURBS curve from homogeneous Bezier pieces (each (p+1, 4)) sharing their end poles;
+    UnsupportedError when the weights are not all of one sign (no positive-weight form)."""
     p = pieces[0].shape[0] - 1
     hom = np.vstack([pieces[0]] + [pc[1:] for pc in pieces[1:]])
+    if np.all(hom[:, 3] < 0.0):
+        hom = -hom
+    if not np.all(hom[:, 3] > 0.0):
+        raise UnsupportedError("a contact curve of the conic pipe has no positive-weight rational form here")
     mults = [p + 1] + [p] * (len(pieces) - 1) + [p + 1]
     return NurbsCurve(p, breaks, mults, hom[:, :3] / hom[:, 3:], hom[:, 3])
 
@@ -861,10 +866,11 @@ def _conic_curves(sp: _ConicSpine, interval: tuple[float, float], radius: float,
     for _ in range(8):
         arc = circle_arc_nurbs(a, b, max_arc)
         h = np.column_stack([arc.poles * arc.weights[:, None], arc.weights])  # (w cos, w sin, w)
-        if np.all(h @ sp.den > 0.0):
+        if np.all(h @ sp.den > 0.0) and all(np.all(h @ ell > 0.0) or np.all(h @ ell < 0.0)
+                                            for _, ell in sp.normals):
             break
-        max_arc *= 0.5
-    else:  # pragma: no cover - den > 0 on the closed interval makes fine arcs positive
+        max_arc *= 0.5  # finer arcs until the spine's and the normals' denominators have one sign
+    else:
         raise UnsupportedError("the conic spine's rational form has no positive weights on this interval")
     wm = h @ sp.den
     xm = h @ sp.num.T
@@ -896,14 +902,28 @@ def _conic_curves(sp: _ConicSpine, interval: tuple[float, float], radius: float,
     return spine, contacts[0], contacts[1]
 
 
-def _conic_faces(quadrics, radius, sides, sp: _ConicSpine) -> list[BlendFace]:
-    from .canal import canal_arc_surface
+def _exact_pipe(spine: NurbsCurve, radius: float, c0: NurbsCurve, c1: NurbsCurve) -> NurbsSurface:
+    """The exact pipe patch between the contact curves with the fewest poles: the F.2(b) arcs
+    (kernel.canal.canal_arc_surface) or Dahl's (n, 2) construction (kernel.canal.dahl_patch)."""
+    from .canal import canal_arc_surface, dahl_patch
 
+    candidates, errors = [], []
+    for build in (canal_arc_surface, dahl_patch):
+        try:
+            candidates.append(build(spine, radius, c0, c1))
+        except (UnsupportedError, BadInputError) as exc:
+            errors.append(exc)
+    if not candidates:
+        raise errors[0]
+    return min(candidates, key=lambda s: (s.shape[0] * s.shape[1], s.degree[0]))
+
+
+def _conic_faces(quadrics, radius, sides, sp: _ConicSpine) -> list[BlendFace]:
     faces = []
     pieces = [iv for interval in sp.intervals for iv in _zero_arc_splits(sp, interval, radius, sides)]
     for interval in pieces:
         spine, c0, c1 = _conic_curves(sp, interval, radius, sides)
-        surf = canal_arc_surface(spine, radius, c0, c1)
+        surf = _exact_pipe(spine, radius, c0, c1)
         closed = interval[1] - interval[0] >= 2 * math.pi - 1e-12
         faces.append(BlendFace(surf, "pipe", True, "v", spine, (iso_curve(surf, "v", False), iso_curve(surf, "v", True)),
                                None, None, closed))

@@ -306,7 +306,8 @@ def test_oblique_plane_cylinder_pipe_and_its_radius_limit(beta_deg):
     r = 0.3
     blend = rolling_ball_blend(q, r, (1, 1), bounds=BOX)
     face, = blend.faces
-    assert face.closed and face.surface.degree == (6, 2)
+    # Dahl's (n, 2) construction gives (4, 2) here, below the F.2(b) arcs' (6, 2): the fewer poles win
+    assert face.closed and face.surface.degree == (4, 2)
     # analytic spine: in z = r, the points at distance 1 + r from the axis (0, sin b, cos b) t
     rho = 1.0 + r
     # the spine's ball centres: at distance 1 + r from the axis and at height r
@@ -402,7 +403,7 @@ def test_cylinder_and_cone_tangent_to_a_common_sphere_give_exact_conic_pipes(cas
     # canal_digest F.3: a cylinder R2 along x and a cone along z, both tangent to the sphere of radius 2
     # about the origin (the cone's apex at distance 2 / sin(phi) from it); outward offsets by r touch the
     # sphere of radius 2 + r, so the offsets meet in two plane conics and the blend is an exact pipe (for two
-    # cones its degree would be 30 > 25, OCC's limit: then it is fitted and certified instead)
+    # cones the F.2(b) arcs would have degree 30 > 25, OCC's limit; Dahl's construction stays low)
     phi = 0.5
     cone_z = Cone((0, 0, 2.0 / math.sin(phi)), (0, 0, -1), phi)
     other = (Cylinder((0, 0, 0), (1, 0, 0), 2.0) if case == "cylinder-cone"
@@ -411,7 +412,8 @@ def test_cylinder_and_cone_tangent_to_a_common_sphere_give_exact_conic_pipes(cas
     r = 0.5
     assert classify(*q, r, (1, 1)) == "conic"
     blend = rolling_ball_blend(q, r, (1, 1), bounds=((-12, -12, -12), (12, 12, 12)))
-    assert blend.faces and blend.exact == (case == "cylinder-cone")
+    assert blend.faces and blend.exact
+    assert all(f.surface.degree[0] <= 25 for f in blend.faces)
     if blend.exact:
         _check_quality_pipe(blend, q, r)
     else:
