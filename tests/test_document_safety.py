@@ -5,21 +5,10 @@ from __future__ import annotations
 
 import hashlib
 
-import pytest
-
 import FreeCAD  # noqa: E402  (conftest puts FreeCAD's lib folder on sys.path)
 
 from freecad_blendspline.gui import blend as B
-from tests.test_gui_blend import plate_with_boss
-
-
-@pytest.fixture
-def doc():
-    d = FreeCAD.newDocument("BlendSplineSafety")
-    name = d.Name
-    yield d
-    if name in FreeCAD.listDocuments():
-        FreeCAD.closeDocument(name)
+from tests.test_gui_blend import doc, plate_with_boss  # noqa: F401  (doc: the fresh-document fixture)
 
 
 def _state(doc):
