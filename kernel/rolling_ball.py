@@ -329,7 +329,7 @@ def _trig_intervals(constraints: Sequence[tuple[float, float, float]], inside: A
     roots = []
     for a, b, c in constraints:
         amp = math.hypot(a, b)
-        if amp == 0.0:
+        if amp <= 1e-15 * abs(c):  # a constant constraint (to rounding): no boundary angle
             continue
         phase = math.atan2(b, a)
         s = -c / amp
