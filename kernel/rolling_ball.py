@@ -24,6 +24,8 @@ Classification (canal_digest.md F.3), tried in this order:
   the offsets meet in two plane conics (F.3).  The blend is the **exact rational pipe** of the F.2(b)
   arcs between the contact curves, which are rational in the conic's parameter (when its degree
   would exceed OCC's 25, e.g. two cones, the general case below is used instead).
+* **nodal quartic**: offsets (spheres, cylinders, cones) that touch at one point: the spine is the
+  exact rational quartic with a node there (:mod:`kernel.nodal_spine`), two lobes, each an exact pipe.
 * otherwise the **general case**: the spine is traced numerically and the blend fitted with a
   certificate (:mod:`kernel.offset_intersection`, :mod:`kernel.blend_fit`).
 
@@ -269,6 +271,11 @@ def classify(q0: Quadric, q1: Quadric, radius: float | None = None, ball_side: S
         return "conic"
     if kinds <= {Cylinder, Cone} and radius is not None and _common_sphere_planes((q0, q1), radius, ball_side):
         return "conic"
+    if kinds <= {Sphere, Cylinder, Cone} and radius is not None:
+        from .nodal_spine import offset_node
+
+        if offset_node((q0, q1), radius, ball_side) is not None:
+            return "nodal"
     return "general"
 
 
@@ -1040,6 +1047,11 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     config = classify(q0, q1, radius, sides)
     if config == "general":
         return _general_blend((q0, q1), radius, sides, box, near, tolerance, with_max_radius)
+    if config == "nodal":
+        try:
+            return _nodal_blend((q0, q1), radius, sides, tolerance, measure_samples)
+        except (UnsupportedError, BadInputError):  # no positive-weight exact form: fit it instead
+            return _general_blend((q0, q1), radius, sides, box, near, tolerance, with_max_radius)
     if config == "conic":
         spines = [(sp, _conic_reason((q0, q1), radius, sides, sp, box)) for sp in _conic_spines((q0, q1), radius, sides, box)]
         if any(why == "unbounded" for _, why in spines):
@@ -1139,6 +1151,33 @@ def _variable_blend(quadrics, law, ball_side, bounds, near, law_start, tolerance
                        sum(c.samples for c in certs), certs[0].method).require()
     return RollingBallBlend(tuple(f for f, _ in pairs), cert, "variable radius", float("nan"), sides, None,
                             {"law_domain": [0.0, 1.0]})
+
+
+def _nodal_blend(quadrics, radius, sides, tolerance, measure_samples) -> RollingBallBlend:
+    """Offsets tangent at one point (kernel.nodal_spine): the two lobes of the exact nodal quartic spine,
+    each blended by the exact pipe between its exact contact curves."""
+    from .envelope import envelope_error
+    from .nodal_spine import contact_curve, nodal_lobes
+
+    lobes = nodal_lobes(quadrics, radius, sides)
+    if not lobes:
+        raise UnsupportedError("the offsets touch at an isolated point: no real spine through it")
+    faces = []
+    for spine in lobes:
+        c0, c1 = (contact_curve(spine, q, s, radius) for q, s in zip(quadrics, sides))
+        surf = _exact_pipe(spine, radius, c0, c1)
+        faces.append(_with_pcurves(BlendFace(surf, "pipe", True, "v", spine,
+                                             (iso_curve(surf, "v", False), iso_curve(surf, "v", True)),
+                                             None, None, False), quadrics))
+    measured, samples = 0.0, 0
+    for f in faces:
+        e, n = envelope_error(f.surface, quadrics, radius, sides, measure_samples)
+        measured, samples = max(measured, e), samples + n
+    cert = Certificate(tolerance, 0.0, float(measured), int(samples),
+                       "exact pipe along the nodal rational quartic spine (the offsets touch at one point; "
+                       "two lobes from the node); measured: envelope error of the NURBS at "
+                       f"{measure_samples}x{measure_samples} samples per face", exact=True).require()
+    return RollingBallBlend(tuple(faces), cert, "nodal", radius, sides, None, {})
 
 
 def _general_blend(quadrics, radius, sides, box, near, tolerance, with_max_radius=True) -> RollingBallBlend:

@@ -425,3 +425,28 @@ def test_cylinder_and_cone_tangent_to_a_common_sphere_give_exact_conic_pipes(cas
         assert np.max(np.abs(q[0].signed_distance(m) - r)) <= tol and np.max(np.abs(q[1].signed_distance(m) - r)) <= tol
         centred = m - m.mean(axis=0)
         assert np.linalg.svd(centred, compute_uv=False)[-1] <= max(tol, 1e-10) * np.linalg.norm(centred)
+
+
+def test_offsets_tangent_at_one_point_give_the_exact_nodal_quartic_pipe():
+    # a cylinder R3 about z and a cylinder R1 about the line (t, 2, 0): with r = 1 their offsets (radii 4
+    # and 2, axes 2 apart) touch at (0, 4, 0); the spine is the rational quartic with a node there (F.3),
+    # in two lobes, each an exact pipe
+    q = (Cylinder((0, 0, 0), (0, 0, 1), 3.0), Cylinder((0, 2, 0), (1, 0, 0), 1.0))
+    assert classify(*q, 1.0, (1, 1)) == "nodal"
+    blend = rolling_ball_blend(q, 1.0, (1, 1), bounds=BOX)
+    assert blend.exact and blend.configuration == "nodal" and len(blend.faces) == 2
+    ocp = get_backend("ocp")
+    for face in blend.faces:
+        assert face.spine.degree == 4  # a rational quartic
+        m = face.spine.evaluate(np.linspace(*face.spine.domain, 400))
+        # ball centres: x^2 + y^2 = 16 and (y - 2)^2 + z^2 = 4, both ends at the node
+        assert np.max(np.abs(np.hypot(m[:, 0], m[:, 1]) - 4.0)) <= 1e-12
+        assert np.max(np.abs(np.hypot(m[:, 1] - 2.0, m[:, 2]) - 2.0)) <= 1e-12
+        assert np.allclose(m[[0, -1]], [[0, 4, 0], [0, 4, 0]], atol=1e-12)
+        err, _ = envelope_error(face.surface, q, 1.0, (1, 1), 60)
+        assert err <= 1e-11
+        occ, _ = occ_envelope_error(face, q, 1.0, ocp, 16)
+        assert occ <= 1e-9
+        cm = contact_measures(face.surface, q, across="v", samples=200)
+        assert cm["gap"] <= 1e-12 and cm["angle_deg"] <= 1e-3
+        assert face.surface.weights.min() > 0
