@@ -8,6 +8,9 @@ analytic quadrics: the envelope error (for sampled surface points p with unit no
 centre p + s r n must be at distance r from both quadrics; s the side that fits), plus poles, degree,
 surface type and time (best of 3 runs each).  OCC's result is also checked with BRepCheck_Analyzer.
 
+The same fillet is also made through FreeCAD 0.20's OCCT 7.6 (``makeFillet``, in a subprocess) and measured
+the same way.
+
 Writes ``bench/RESULTS_blends.md``.  Run: ``.venv/bin/python bench/bench_blends.py``.
 """
 
@@ -40,6 +43,7 @@ from OCP.TopExp import TopExp  # noqa: E402
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape  # noqa: E402
 from OCP.TopoDS import TopoDS  # noqa: E402
 
+from freecad_blendspline.backends import get_backend  # noqa: E402
 from kernel.envelope import envelope_error  # noqa: E402
 from kernel.quadrics import Cone, Cylinder, Plane, Sphere  # noqa: E402
 from kernel.rolling_ball import rolling_ball_blend  # noqa: E402
@@ -133,6 +137,78 @@ def occ_face_measures(face, quadrics, radius, sides):
     return name, degree, poles, float(np.max(side))
 
 
+_FREECAD_FILLET = r"""
+import json, sys, time
+sys.path.append(sys.argv[1])
+import FreeCAD, Part
+src, mids_path, radius, out = sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5]
+shape = Part.read(src)
+mids = json.load(open(mids_path))
+def near(e):
+    q = e.valueAt(0.5 * (e.FirstParameter + e.LastParameter))
+    return any(abs(q.x - m[0]) + abs(q.y - m[1]) + abs(q.z - m[2]) < 1e-6 for m in mids)
+edges = [e for e in shape.Edges if near(e)]
+t0 = time.perf_counter()
+try:
+    res = shape.makeFillet(radius, edges)
+    ok = True
+except Exception as exc:
+    ok, res = False, None
+dt = time.perf_counter() - t0
+if ok:
+    res.exportBrep(out)
+print(json.dumps({"ok": ok, "edges": len(edges), "seconds": dt, "valid": bool(ok and res.isValid())}))
+"""
+
+
+def freecad_fillet(shape, edges, radius, quadrics, sides):
+    """The same fillet through FreeCAD 0.20's OCCT 7.6 (``Part.Shape.makeFillet``, in a subprocess: the two
+    OCCTs are not mixed in one process for this), measured like OCC's: (surface kinds, envelope error of
+    the fillet faces: the result's faces near the edges on neither quadric, validity, seconds)."""
+    import json
+    import subprocess
+    import tempfile
+
+    from OCP.BRepTools import BRepTools as _BT
+
+    lib = "/usr/lib/freecad-python3/lib"
+    with tempfile.TemporaryDirectory() as d:
+        src, mids, out = os.path.join(d, "in.brep"), os.path.join(d, "mids.json"), os.path.join(d, "out.brep")
+        _BT.Write_s(shape, src)
+        pts = []
+        for e in edges:
+            c = BRepAdaptor_Curve(e)
+            pts.append(list(c.Value(0.5 * (c.FirstParameter() + c.LastParameter())).Coord()))
+        with open(mids, "w") as fh:
+            json.dump(pts, fh)
+        proc = subprocess.run([sys.executable, "-c", _FREECAD_FILLET, lib, src, mids, str(radius), out],
+                              capture_output=True, text=True, timeout=600)
+        try:
+            info = json.loads(proc.stdout.strip().splitlines()[-1])
+        except (IndexError, ValueError):
+            return ("crashed", math.nan, False, math.nan)
+        if not info["ok"]:
+            return ("failed", math.nan, False, info["seconds"])
+        result = get_backend("ocp").read_brep(out)
+    near = np.array(pts)
+    kinds, worst = set(), 0.0
+    for f in get_backend("ocp").faces(result):
+        ad = BRepAdaptor_Surface(f, True)
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(f)
+        sample = np.array([ad.Value(float(u), float(v)).Coord() for u in np.linspace(u0, u1, 7)
+                           for v in np.linspace(v0, v1, 7)])
+        if any(np.max(np.abs(q.signed_distance(sample))) < 1e-6 for q in quadrics):
+            continue
+        if np.min(np.linalg.norm(sample[:, None, :] - near[None, :, :], axis=2)) > 3 * radius + 1e-9:
+            continue
+        name, _, _, err = occ_face_measures(f, quadrics, radius, sides)
+        if err > 0.5 * radius:  # a face that is not a blend of these two quadrics (e.g. a cap)
+            continue
+        kinds.add(name)
+        worst = max(worst, err)
+    return (", ".join(sorted(kinds)) or "-", worst, bool(info["valid"]), float(info["seconds"]))
+
+
 def cases():
     r"""(name, OCC solid, edge predicate, radius, quadrics, ball_side, bounds, near)."""
     out = []
@@ -218,7 +294,8 @@ def main() -> None:
         except Exception as exc:  # a case we cannot do yet is reported, not hidden
             ours = (f"error: {type(exc).__name__}: {str(exc)[:60]}", "-", "-", math.nan,
                     time.perf_counter() - t0, 0)
-        rows.append((name, len(edges), occ, ours))
+        fcad = freecad_fillet(solid, edges, r, quadrics, sides)
+        rows.append((name, len(edges), occ, ours, fcad))
         print(f"{name}: OCC {occ[0]} {occ[2]} err {occ[3]:.2g} {occ[4]:.3f}s | ours {ours[0]} {ours[2]} "
               f"err {ours[3]:.2g} {ours[4]:.3f}s", flush=True)
     lines = ["# Rolling-ball blends: ours against OCC's fillet (BRepFilletAPI_MakeFillet, defaults)", "",
@@ -230,15 +307,15 @@ def main() -> None:
              "topology).", "",
              "| case | OCC surface | OCC poles (first face) | OCC faces | OCC envelope error | OCC valid | OCC s "
              "| ours | ours poles | ours faces | ours envelope error | ours s | error ratio OCC/ours "
-             "| time ratio ours/OCC |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| time ratio ours/OCC | FreeCAD 0.20 (OCCT 7.6) surface | FreeCAD envelope error | FreeCAD valid |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     n_exact = sum(1 for row in rows if "exact" in row[3][0])
     n_occ_exact = sum(1 for row in rows if row[2][0] in ("Toroid", "Cylinder", "Sphere"))
-    for name, _, occ, ours in rows:
+    for name, _, occ, ours, fcad in rows:
         ratio = occ[3] / max(ours[3], 1e-16) if math.isfinite(occ[3]) and math.isfinite(ours[3]) else math.nan
         lines.append(f"| {name} | {occ[0]} {occ[1]} | {occ[2]} | {occ[6]} | {occ[3]:.2g} | {occ[5]} | {occ[4]:.3f} "
                      f"| {ours[0]} {ours[1]} | {ours[2]} | {ours[5]} | {ours[3]:.2g} | {ours[4]:.3f} | {ratio:.2g} "
-                     f"| {ours[4] / max(occ[4], 1e-9):.2g} |")
+                     f"| {ours[4] / max(occ[4], 1e-9):.2g} | {fcad[0]} | {fcad[1]:.2g} | {fcad[2]} |")
     times = [row[3][4] / max(row[2][4], 1e-9) for row in rows if math.isfinite(row[3][3])]
     lines += ["", f"Summary: exact blends: ours {n_exact} of {len(rows)}, OCC {n_occ_exact} of {len(rows)}; "
               f"time ratio ours/OCC: geometric mean {math.exp(np.mean(np.log(times))):.2g}, "
