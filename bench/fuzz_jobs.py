@@ -8,7 +8,8 @@ without the OCC fallback) jobs; and malformed files (NaN / Infinity tokens, trun
 wrong-typed and missing fields).  Every case is run through :func:`freecad_blendspline.jobs.run_job_file`
 (in process, OCP backend) under a hang guard, and classified:
 
-* **passed**: exit 0, a STEP written, the report's certificate within its tolerance;
+* **passed**: exit 0, a STEP written that reads back with what the report says (a valid solid, or as many
+  faces), the report's certificate within its tolerance;
 * **clear error**: exit 2 with a documented error kind and a message (and no STEP left behind);
 * **crash**: exit 1 (an internal error), an exception out of the runner, a hang, a modified job file,
   or a "passed" that breaks its own tolerance.
@@ -154,6 +155,25 @@ def _alarm(signum, frame):  # pragma: no cover - only on a hang
     raise _Hang()
 
 
+def _step_round_trip(path: str, report: dict) -> str:
+    """'' when the written STEP reads back with what the report says (a valid solid for blend_solid, as
+    many faces as reported otherwise), else what is lost."""
+    from freecad_blendspline.backends import get_backend
+
+    ocp = get_backend("ocp")
+    try:
+        shape = ocp.read_step(path)
+    except Exception as exc:  # noqa: BLE001 - any failure to read back is what is being checked
+        return f"the STEP does not read back: {exc}"
+    if report.get("job") == "blend_solid":
+        return "" if ocp.is_valid(shape) and ocp.solid_count(shape) == 1 else "the STEP solid reads back invalid"
+    faces = ocp.faces(shape)
+    wanted = len(report.get("faces") or [])
+    if report.get("job") != "erbs_to_nurbs" and len(faces) != wanted:
+        return f"the STEP reads back with {len(faces)} faces, the report has {wanted}"
+    return ""
+
+
 def run_case(text: str, folder: str) -> tuple[str, str]:
     """('passed' | 'clear' | 'crash', detail) for one job file text."""
     from freecad_blendspline.jobs import run_job_file
@@ -188,6 +208,9 @@ def run_case(text: str, folder: str) -> tuple[str, str]:
             return "crash", "exit 0 without a STEP"
         if cert and not (cert["measured"] <= cert["tolerance"] and cert["bound"] <= cert["tolerance"]):
             return "crash", f"exit 0 but the certificate misses its tolerance: {cert}"
+        why = _step_round_trip(out, report)
+        if why:
+            return "crash", why
         return "passed", ""
     if code == 2:
         err = report.get("error") or {}
