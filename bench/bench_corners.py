@@ -1,6 +1,6 @@
 """Corner blends: ours (kernel.corner) against OCC's fillet of the same solid's edges at a vertex, in one run.
 
-Cases (anchors.md 1.6): box corners with radii (2, 2, 2), (1, 1, 3), (1, 2, 3); the 4-edge pyramid apex
+Cases (anchors.md 1.6): box corners with radii (2, 2, 2), (1, 1, 3), (1, 2, 3); Krasauskas's corner; the 4-edge pyramid apex
 (r = 0.5).  OCC: BRepFilletAPI_MakeFillet on the edges at the vertex (defaults).  Both are measured the
 same way, by OCC: along every edge shared by two faces that are new in the result (blends, corner
 patches) or between a new face and an old one, the tangent-plane angle of the two faces at sampled points
@@ -122,6 +122,13 @@ def cases():
     for radii in ((2.0, 2.0, 2.0), (1.0, 1.0, 3.0), (1.0, 2.0, 3.0)):
         out.append((f"box corner {radii}", box, np.zeros(3), planes, radii, (-1, -1, -1),
                     lambda e_dir, radii=radii: next(radii[k] for k, a in axes.items() if abs(abs(e_dir @ a) - 1) < 1e-9)))
+    # Krasauskas's corner (canal_digest C): planes x = 3/2, y = 3/2, z = 1, radii 3/2 (the z-edge), 1 (the
+    # x-edge) and 11/20 (the y-edge), the solid on the negative side of each
+    kbox = BRepPrimAPI_MakeBox(gp_Pnt(-5.0, -5.0, -5.0), gp_Pnt(1.5, 1.5, 1.0)).Shape()
+    kplanes = (Plane((1.5, 0, 0), (1, 0, 0)), Plane((0, 1.5, 0), (0, 1, 0)), Plane((0, 0, 1.0), (0, 0, 1)))
+    kr = {0: 1.5, 1: 1.0, 2: 0.55}
+    out.append(("Krasauskas corner (3/2, 1, 11/20)", kbox, np.array([1.5, 1.5, 1.0]), kplanes, (1.5, 1.0, 0.55),
+                (-1, -1, -1), lambda e_dir: next(kr[k] for k, a in axes.items() if abs(abs(e_dir @ a) - 1) < 1e-9)))
     wedge = BRepPrimAPI_MakeWedge(10.0, 10.0, 10.0, 5.0, 5.0, 5.0, 5.0).Shape()  # apex (5, 10, 5)
     apex = np.array([5.0, 10.0, 5.0])
     side = []
