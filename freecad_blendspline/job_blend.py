@@ -90,7 +90,8 @@ def job_blend(job: dict, ctx: JobContext) -> JobResult:
     for face in blend.faces:
         err, ns = occ_envelope_error(face, quadrics, radius if law is None else law, ctx.backend)
         occ_max, occ_samples = max(occ_max, err), occ_samples + ns
-        extra = {"across": face.across, "closed": face.closed, "envelope_error_occ": err}
+        extra = {"across": face.across, "closed": face.closed, "envelope_error_occ": err,
+                 "pcurve_deviation": None if face.pcurve_deviation is None else list(face.pcurve_deviation)}
         if face.analytic is not None:
             extra["analytic"] = face.analytic.to_dict()
             extra["analytic_range"] = [list(face.analytic_range[0]), list(face.analytic_range[1])]

@@ -84,7 +84,8 @@ def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
     faces = []
     for face in ctx.backend.faces(result.shape):
         info = ctx.backend.face_info(face)
-        faces.append({"surface": info["surface"], "exact": info["surface"] != "bspline" or None})
+        # every face is an analytic surface (the blends are exact; OCC's fallback faces are B-splines)
+        faces.append({"surface": info["surface"], "exact": info["surface"] != "bspline"})
     def edge_certificate(e: Any) -> dict | None:
         if e.kind == "occ fallback":
             return None  # OCC's fillet proves nothing; its faces are measured by `blendspline check` only

@@ -101,6 +101,10 @@ def offset_node(quadrics: Sequence[Quadric], radius: float, sides: Sequence[int]
             if np.max(np.abs(step)) <= 1e-16 * lp:
                 break
         g0 = 2.0 * (a0 @ p + bb0)
+        lp = max(1.0, float(np.linalg.norm(p)))
+        tangency = (a1 - mu * a0) @ p + bb1 - mu * bb0
+        if np.linalg.norm(tangency) > 1e-10 * scale * lp:
+            continue  # Newton did not reach a tangency: the offsets only come close here
         # the ball at p must really touch both surfaces (the right nappe, the right sides)
         if any(abs(float(q.signed_distance(p)) - s * radius) > 1e-8 * max(lp, radius) for q, s in zip(quadrics, sides)):
             continue

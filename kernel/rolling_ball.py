@@ -50,7 +50,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .certify import Certificate
-from .errors import BadInputError, NoContactError, RadiusTooLargeError, UnsupportedError
+from .errors import BadInputError, NoContactError, RadiusTooLargeError, ToleranceUnreachableError, UnsupportedError
 from .nurbs import NurbsCurve, NurbsSurface
 from .quadrics import Cone, Cylinder, Frame, Plane, Quadric, Sphere, Torus
 
@@ -988,12 +988,18 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
             raise BadInputError("the largest radius of a general blend is searched inside 'bounds'; give them")
         return general_max_radius((q0, q1), sides, _check_bounds(bounds), near, start=start)
     box = _check_bounds(bounds)
-    nearp = None if near is None else np.asarray(near, dtype=float)
+    nearp = None if near is None else np.asarray(near, dtype=float).reshape(3)
 
     def feasible(r: float) -> bool:
+        # with ``near``: the spine component nearest that point must be feasible (as rolling_ball_blend
+        # keeps only that one), else any component
         if config == "conic":
-            return any(not _conic_reason((q0, q1), r, sides, sp, box) for sp in _conic_spines((q0, q1), r, sides, box))
-        return any(not why for _, why in _feasible_spines((q0, q1), r, sides, config, box))
+            got = [(sp, _conic_reason((q0, q1), r, sides, sp, box)) for sp in _conic_spines((q0, q1), r, sides, box)]
+        else:
+            got = _feasible_spines((q0, q1), r, sides, config, box)
+        if nearp is not None and got:
+            return not min(got, key=lambda g: _distance_to_spine(g[0], nearp))[1]
+        return any(not why for _, why in got)
 
     scale = max(_scale(q0), _scale(q1))
     top = 1e6 * scale if box is None else 2.0 * float(np.linalg.norm(box[1] - box[0]))
@@ -1020,7 +1026,6 @@ def max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int] = (1, 1), b
             hi = mid
         if hi - lo <= 1e-13 * hi:
             break
-    del nearp
     return lo
 
 
@@ -1050,7 +1055,7 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
     if config == "nodal":
         try:
             return _nodal_blend((q0, q1), radius, sides, tolerance, measure_samples)
-        except (UnsupportedError, BadInputError):  # no positive-weight exact form: fit it instead
+        except (UnsupportedError, BadInputError, ToleranceUnreachableError):  # no exact form: fit it instead
             return _general_blend((q0, q1), radius, sides, box, near, tolerance, with_max_radius)
     if config == "conic":
         spines = [(sp, _conic_reason((q0, q1), radius, sides, sp, box)) for sp in _conic_spines((q0, q1), radius, sides, box)]

@@ -43,7 +43,7 @@ def test_all_edges_and_step_round_trip(tmp_path):
     assert sorted(f.geomType() for f in back.Faces()).count("SPHERE") == 8
 
 
-def test_build123d_and_freecad_agree():
+def test_build123d_and_freecad_agree(tmp_path):
     import build123d as bd
     import FreeCAD  # noqa: F401
     import Part
@@ -60,7 +60,7 @@ def test_build123d_and_freecad_agree():
     fc_out = blend_edges(fc, fc_edges, 1.5)
     # volumes by the same (OCP) integration: FreeCAD's Shape.Volume uses a cruder default rule
     ocp = get_backend("ocp")
-    fc_path = "/tmp/_bscq_fc.brep"
+    fc_path = str(tmp_path / "freecad_result.brep")
     fc_out.exportBrep(fc_path)
     vol_fc = ocp.volume(ocp.read_brep(fc_path))
     assert out.volume == pytest.approx(vol_fc, rel=1e-9)

@@ -121,3 +121,13 @@ def test_blend_job_variable_radius_box_edge(tmp_path):
     r = 1.0 + 2.0 * uu  # the law over the normalised edge length, z = 10 u
     centre = np.stack([r, r, 10.0 * uu], axis=-1)
     assert np.max(np.abs(np.linalg.norm(p - centre, axis=-1) - r)) <= 1e-6
+
+
+def test_blend_job_reports_the_pcurve_deviation(tmp_path):
+    """The contact curves' pcurves (exact on the plate, fitted on the boss) are in the report with their
+    measured 3D deviation: on the plane exact, on the cylinder within the 1e-10 pcurve tolerance."""
+    proc, report, _ = run_cli(tmp_path, _job([PLATE, BOSS], 1.0))
+    assert proc.returncode == 0
+    (face,) = report["faces"]
+    plate_dev, boss_dev = face["pcurve_deviation"]
+    assert plate_dev <= 1e-13 and boss_dev <= 1e-10 * 4

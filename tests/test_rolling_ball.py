@@ -450,3 +450,14 @@ def test_offsets_tangent_at_one_point_give_the_exact_nodal_quartic_pipe():
         cm = contact_measures(face.surface, q, across="v", samples=200)
         assert cm["gap"] <= 1e-12 and cm["angle_deg"] <= 1e-3
         assert face.surface.weights.min() > 0
+
+
+def test_max_radius_follows_the_spine_near_the_given_point():
+    # plane z = 0 and the torus (5, 2) about z, ball above the plane and outside the tube: the inner spine
+    # circle has rho = 5 - sqrt((2 + r)^2 - r^2) = 5 - 2 sqrt(1 + r), a torus only while rho > r, i.e.
+    # r < 7 - sqrt(28); the outer circle has no such limit (only the bounds)
+    q = (Plane((0, 0, 0), (0, 0, 1)), Torus((0, 0, 0), (0, 0, 1), 5.0, 2.0))
+    inner = max_radius(q, (1, 1), BOX, near=(2.0, 0.0, 0.0), start=1.0)
+    assert inner == pytest.approx(7.0 - math.sqrt(28.0), rel=1e-9)
+    outer = max_radius(q, (1, 1), BOX, near=(8.0, 0.0, 0.0), start=1.0)
+    assert outer is None or outer > 2.0 * inner
