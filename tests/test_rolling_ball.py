@@ -461,3 +461,17 @@ def test_max_radius_follows_the_spine_near_the_given_point():
     assert inner == pytest.approx(7.0 - math.sqrt(28.0), rel=1e-9)
     outer = max_radius(q, (1, 1), BOX, near=(8.0, 0.0, 0.0), start=1.0)
     assert outer is None or outer > 2.0 * inner
+
+
+def test_surfaces_tangent_at_a_point():
+    # plane z = 0 and the sphere R2 about (0, 0, 2), tangent at the origin: a ball outside both rolls in the
+    # crevice around the contact (centre at height r, distance 2 + r from the sphere's centre: rho^2 =
+    # (2 + r)^2 - (2 - r)^2 = 8 r); a ball inside the sphere and above the plane touches the plane only at the
+    # tangent point: no blend, a clear no_contact error
+    q = (Plane((0, 0, 0), (0, 0, 1)), Sphere((0, 0, 2), 2.0))
+    blend = rolling_ball_blend(q, 0.5, (1, 1), bounds=BOX)
+    (face,) = blend.faces
+    assert face.analytic.major_radius == pytest.approx(math.sqrt(8 * 0.5), rel=1e-12)
+    _check_quality(blend, q, 0.5)
+    with pytest.raises(NoContactError, match="do not meet"):
+        rolling_ball_blend(q, 0.5, (1, -1), bounds=BOX)
