@@ -387,14 +387,16 @@ def test_surface_from_nurbs():
 
 @pytest.mark.parametrize("closed", [(False, False), (True, False)])
 def test_surface_against_mpmath_reference(closed):
+    # its own generator: the data must not depend on which tests ran before in the same worker
+    rng = np.random.default_rng(31 + int(closed[0]))
     cu, cv = closed
     ku = [0.0, 0.7, 1.5, 2.2] if cu else [0.0, 0.0, 0.7, 1.5, 1.5]
     kv = [0.0, 0.0, 0.8, 1.4, 2.0, 2.0]
     nu = len(ku) - (1 if cu else 2)
     nv = len(kv) - 2
-    patches = [[BezierLocalPatch(RNG.normal(size=(int(RNG.integers(1, 4)), int(RNG.integers(1, 4)), 3)),
+    patches = [[BezierLocalPatch(rng.normal(size=(int(rng.integers(1, 4)), int(rng.integers(1, 4)), 3)),
                                  None) for _ in range(nv)] for _ in range(nu)]
-    patches[0][1] = BezierLocalPatch(RNG.normal(size=(3, 2, 3)), RNG.uniform(0.5, 2, (3, 2))).translated([1, 2, 3])
+    patches[0][1] = BezierLocalPatch(rng.normal(size=(3, 2, 3)), rng.uniform(0.5, 2, (3, 2))).translated([1, 2, 3])
     B, Bv = BetaFunction(1), erb()
     s = ErbsSurface(ku, kv, patches, B, cu, cv, bfunction_v=Bv)
     local = [[(lambda x, y, p=p: mp_bezier_patch(p.baked_poles().tolist(),
@@ -408,7 +410,9 @@ def test_surface_against_mpmath_reference(closed):
     # partial derivatives (up to (2, 2)) by central differences of the evaluator
     u, v = 1.2, 1.7
     d = s.derivatives(u, v, 2)
-    h = 1e-3
+    # h = 1e-2: at 1e-3 the (2, 2) stencil's rounding, ~eps |S| / h^4, is ~1e-4 of |S| (data-dependent);
+    # at 1e-2 rounding is ~1e-8 and the O(h^4) truncation ~1e-8 too (the point is 0.3 from every knot)
+    h = 1e-2
     grid = s.evaluate(u + h * np.arange(-2, 3)[:, None], v + h * np.arange(-2, 3)[None, :])
     w1 = np.array([1, -8, 0, 8, -1]) / (12 * h)
     w2 = np.array([-1, 16, -30, 16, -1]) / (12 * h * h)
