@@ -80,7 +80,8 @@ def offset_node(quadrics: Sequence[Quadric], radius: float, sides: Sequence[int]
         p = v[:3] / v[3]
         (a0, bb0, c0), (a1, bb1, c1) = forms
         lp = max(1.0, float(np.linalg.norm(p)))
-        if abs(p @ a0 @ p + 2 * bb0 @ p + c0) > 1e-9 * scale * lp * lp:
+        # p is only good to ~sqrt(eps) here (the split double root): a loose screen, Newton below decides
+        if abs(p @ a0 @ p + 2 * bb0 @ p + c0) > 1e-4 * scale * lp * lp:
             continue
         g0 = 2.0 * (a0 @ p + bb0)
         if np.linalg.norm(g0) <= 1e-9 * scale * lp:
@@ -103,7 +104,7 @@ def offset_node(quadrics: Sequence[Quadric], radius: float, sides: Sequence[int]
         g0 = 2.0 * (a0 @ p + bb0)
         lp = max(1.0, float(np.linalg.norm(p)))
         tangency = (a1 - mu * a0) @ p + bb1 - mu * bb0
-        if np.linalg.norm(tangency) > 1e-10 * scale * lp:
+        if np.linalg.norm(tangency) > 1e-10 * scale * lp or abs(p @ a0 @ p + 2 * bb0 @ p + c0) > 1e-9 * scale * lp * lp:
             continue  # Newton did not reach a tangency: the offsets only come close here
         # the ball at p must really touch both surfaces (the right nappe, the right sides)
         if any(abs(float(q.signed_distance(p)) - s * radius) > 1e-8 * max(lp, radius) for q, s in zip(quadrics, sides)):

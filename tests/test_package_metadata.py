@@ -199,7 +199,7 @@ def test_pyproject_declares_the_distribution(pyproject: dict, repo_root: Path) -
     assert project["name"] == "freecad-blendspline"
     assert project["version"] == VERSION
     assert project["requires-python"] == ">=3.11"
-    assert set(project["dependencies"]) == {"numpy>=1.24", "scipy>=1.10"}
+    assert set(project["dependencies"]) == {"numpy>=1.24", "scipy>=1.10", "tqdm>=4.66"}
     extras = project["optional-dependencies"]
     # one OCCT family (see the comment in pyproject.toml); the lower bounds asked for are kept
     assert set(extras["cadquery"]) == {"cadquery-ocp>=7.9.3.1,<8", "cadquery>=2.5", "build123d>=0.9"}
