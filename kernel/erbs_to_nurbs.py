@@ -30,8 +30,14 @@ continuity (<= S) that the pieces actually have (usually 0, multiplicity = degre
 first rescaled by constants so that the homogeneous points match at every knot; for a closed rational
 curve whose constants do not close around the period the last span is multiplied (numerator and weight)
 by the positive linear factor (1 - w) + r w, one degree more (clamped at t0 if that exceeds max_degree).
-Rational local *patches* are converted only where the homogeneous cells meet along the knot lines (the
-mismatch there is a function, not a constant); otherwise ``UnsupportedError`` (not yet).
+Rational local *patches* are converted exactly where the homogeneous cells meet along the knot lines.
+Elsewhere the mismatch is a function, not a constant, and one NURBS would need a global common
+denominator (the product of all patch weights, extended beyond their supports: its degree grows with the
+number of patches and its positivity is not guaranteed); such surfaces, and NURBS local patches, are
+converted through certified polynomial stand-ins (``kernel.local_polynomial``: every rational/NURBS patch
+replaced by a polynomial Bezier patch within a proven delta; the ERBS basis is a partition of unity, so the
+surface moves by at most delta; bound = delta + the stand-in conversion's bound, measured against the
+original ERBS).
 
 Approximate path (item 2: the ERB, and any B-function that is neither polynomial nor rational), with the
 certified surrogate p of ``kernel.erb_surrogate`` (piecewise polynomial on breakpoints 0 = b_0 < ... <
@@ -76,8 +82,8 @@ eps = sup |B - p|):
   sample grids separably (``_erbs_on_grid``: the four Bezier local patches of a cell and B on 1-D samples;
   ``_nurbs_on_grid``: sparse basis matrices), the same values as the point-by-point evaluators.
 
-NURBS local curves with several spans are split at their knots (curves only; NURBS local patches and
-arcs raise ``UnsupportedError``).
+NURBS local curves with several spans are split at their knots; NURBS local patches go through the
+polynomial stand-ins above; arcs and callables raise ``UnsupportedError``.
 
 Output (item 3): a ``NurbsCurve``/``NurbsSurface`` with the ERBS's own parametrisation (its knots are knots
 of the result, the domain is the ERBS's) and a ``Certificate``: ``bound`` proven (0 for the exact paths),
@@ -1082,6 +1088,72 @@ def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
     return surf, Certificate(tolerance, bound, measured, count, method, exact=False).require()
 
 
+# --------------------------------------------------------------------------- rational/NURBS local patches
+
+
+STAND_IN_SHARE_EXACT = 0.9
+"""Share of the tolerance given to the polynomial stand-ins when the B-functions convert exactly (the rest
+covers rounding); with the ERB's surrogate the two bounds split the tolerance evenly."""
+
+
+def _stand_ins_apply(erbs: ErbsSurface) -> bool:
+    """Whether the surface has rational or NURBS local patches and only patches the stand-ins can bound."""
+    from .erbs import BezierLocalPatch, NurbsLocalPatch
+    from .local_polynomial import needs_stand_in
+
+    patches = [p for row in erbs.local_patches for p in row]
+    return (any(needs_stand_in(p) for p in patches)
+            and all(isinstance(p, (BezierLocalPatch, NurbsLocalPatch)) for p in patches))
+
+
+def _surface_with_stand_ins(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str, reason: str):
+    """Rational local patches whose cells do not meet in homogeneous form, and NURBS local patches: the
+    certified polynomial stand-ins of ``kernel.local_polynomial`` (proven delta), then the conversion of the
+    stand-in ERBS within ``tolerance - delta``; bound = delta + that conversion's bound, measured against the
+    original ERBS (its own evaluator)."""
+    from .errors import ToleranceUnreachableError
+    from .local_polynomial import polynomial_erbs_surface
+
+    exact_b = all(isinstance(b, (BetaFunction, RationalBFunction)) for b in (erbs.bfunction, erbs.bfunction_v))
+    share = (STAND_IN_SHARE_EXACT if exact_b else 0.5) * tolerance
+    cap, best = max_degree, math.inf
+    while cap >= 1:
+        stand_in, delta, note = polynomial_erbs_surface(erbs, share, cap)
+        best = min(best, delta)
+        if delta > share:
+            raise ToleranceUnreachableError(
+                f"tolerance {tolerance:g} not met: the ERBS surface has rational/NURBS local patches that do not "
+                f"convert exactly ({reason}); their polynomial stand-ins of degree <= {cap} reach a proven "
+                f"{delta:.3g}, above the {share:.3g} share of the tolerance (a larger max_degree, finer knots or "
+                f"a looser tolerance help)", limit=best)
+        try:
+            surf, inner = _surface(stand_in, tolerance - delta, max_degree, seam)
+        except BadInputError as exc:
+            if "above max_degree" not in str(exc):
+                raise
+            cap -= 1   # the B-function's degree on top of the stand-ins' is too much: lower the stand-ins'
+            continue
+        break
+    else:  # pragma: no cover - cap 1 always fits a B-function the exact path accepted
+        raise ToleranceUnreachableError(f"tolerance {tolerance:g} not met with max_degree {max_degree}", limit=best)
+    # SAMPLES_PER_SPAN per NURBS span along each direction on the lines of the ERBS-interval grid of the
+    # other (as _surface does), the original ERBS by its own evaluator
+    fine_u = _samples(np.unique(np.asarray(surf.knots_u, dtype=float)))
+    fine_v = _samples(np.unique(np.asarray(surf.knots_v, dtype=float)))
+    coarse_u = _samples(np.unique(np.asarray(erbs.knots_u, dtype=float)))
+    coarse_v = _samples(np.unique(np.asarray(erbs.knots_v, dtype=float)))
+    measured, count = 0.0, 0
+    for gu, gv in ((fine_u, coarse_v), (coarse_u, fine_v)):
+        ref = erbs.evaluate(gu[:, None], gv[None, :])
+        got = _nurbs_on_grid(surf, gu, gv)
+        measured = max(measured, float(np.max(np.linalg.norm(ref - got, axis=-1))))
+        count += gu.size * gv.size
+    method = (f"certified: {note}; then {inner.method}; bound = stand-in bound {delta:.3g} + conversion bound "
+              f"{inner.bound:.3g}")
+    cert = Certificate(tolerance, delta + inner.bound, measured, count, method, exact=False)
+    return surf, cert.require()
+
+
 # --------------------------------------------------------------------------- public
 
 
@@ -1092,8 +1164,9 @@ def erbs_to_nurbs(erbs: ErbsCurve | ErbsSurface, tolerance: float = 1e-8, max_de
     Parameters
     ----------
     erbs : ``ErbsCurve`` with Bezier or NURBS local curves (rational allowed; several spans are split at
-        their knots) or ``ErbsSurface`` with Bezier local patches; Beta and rational B-functions convert
-        exactly, the ERB through the certified surrogate (``kernel.erb_surrogate``)
+        their knots) or ``ErbsSurface`` with Bezier or NURBS local patches; Beta and rational B-functions
+        convert exactly, the ERB through the certified surrogate (``kernel.erb_surrogate``); rational
+        patches whose cells do not meet, and NURBS patches, through certified polynomial stand-ins
     tolerance : positive; the certificate's bound and measured deviation must be within it
     max_degree : 1..25 (default ``DEFAULT_MAX_DEGREE`` = 11, see there)
     seam : ``"periodic"`` (closed directions become periodic NURBS) or ``"clamped"`` (seam at t0)
@@ -1110,5 +1183,10 @@ def erbs_to_nurbs(erbs: ErbsCurve | ErbsSurface, tolerance: float = 1e-8, max_de
     if isinstance(erbs, ErbsCurve):
         return _curve(erbs, tol, maxd, seam)
     if isinstance(erbs, ErbsSurface):
-        return _surface(erbs, tol, maxd, seam)
+        try:
+            return _surface(erbs, tol, maxd, seam)
+        except UnsupportedError as exc:
+            if not _stand_ins_apply(erbs):
+                raise
+            return _surface_with_stand_ins(erbs, tol, maxd, seam, str(exc))
     raise BadInputError(f"erbs_to_nurbs needs an ErbsCurve or ErbsSurface, got {type(erbs).__name__}")

@@ -375,7 +375,7 @@ def test_closed_surface_periodic_across_seam():
 
 def test_rational_local_patches():
     """Rational local patches: exact where the homogeneous cells meet (one cell column in each direction:
-    a 2 x 2 ERBS), otherwise a clear UnsupportedError (not yet: see the module docstring)."""
+    a 2 x 2 ERBS), otherwise certified through polynomial stand-ins (kernel/local_polynomial.py)."""
     rng = np.random.default_rng(90)
     erbs = _surface(rng, BetaFunction(1), n=(2, 2), deg=(2, 2), rational=True)
     surf, cert = erbs_to_nurbs(erbs, max_degree=25)
@@ -385,9 +385,80 @@ def test_rational_local_patches():
     ref = erbs.evaluate(u, v)
     got = OCP.evaluate_surface(OCP.surface_to_native(surf), u, v)
     assert np.max(np.abs(got - ref)) <= _occ_rtol(surf.degree) * _scale(ref)
+    # 4 x 3 patches with independent random weights: the cells' denominators differ along the knot lines
     big = _surface(rng, BetaFunction(1), n=(4, 3), deg=(2, 2), rational=True)
-    with pytest.raises(UnsupportedError, match="rational local patches"):
-        erbs_to_nurbs(big, max_degree=25)
+    surf, cert = erbs_to_nurbs(big, 1e-4, max_degree=25)
+    assert not cert.exact and "stand-ins" in cert.method and cert.bound <= 1e-4
+    _assert_within_bound(big, surf, cert, rng)
+
+
+def _assert_within_bound(erbs, surf, cert, rng, n=400):
+    """OCC's evaluation of the result against the ERBS's own evaluator at random points: within the proven
+    bound (plus OCC's evaluation rounding), and the certificate's measured value is no larger than it."""
+    (ua, ub), (va, vb) = erbs.domain
+    u, v = rng.uniform(ua, ub, n), rng.uniform(va, vb, n)
+    ref = erbs.evaluate(u, v)
+    got = OCP.evaluate_surface(OCP.surface_to_native(surf), u, v)
+    dev = float(np.max(np.linalg.norm(got - ref, axis=-1)))
+    assert dev <= cert.bound + _occ_rtol(surf.degree) * _scale(ref)
+    assert cert.measured <= cert.bound
+    return dev
+
+
+def _torus_patch_erbs(bfunction):
+    """An ERBS whose local patches are exact rational NURBS of one torus over each slot's support (each
+    its own rational parametrisation, several spans where an arc exceeds the quadric's arc limit)."""
+    from kernel.erbs import NurbsLocalPatch
+    from kernel.quadrics import Torus
+
+    torus = Torus((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 5.0, 2.0)
+    ku, kv = np.array([0.0, 0.0, 0.8, 1.6, 2.4, 2.4]), np.array([0.0, 0.0, 1.0, 2.0, 2.0])
+    probe = ErbsSurface(ku, kv, [[BezierLocalPatch(np.zeros((2, 2, 3)))] * 3] * 4, bfunction)
+    rows = [[NurbsLocalPatch(torus.to_nurbs(probe._lu.support(i), probe._lv.support(j))) for j in range(3)]
+            for i in range(4)]
+    return ErbsSurface(ku, kv, rows, bfunction), torus
+
+
+def test_nurbs_local_patches_are_certified():
+    erbs, torus = _torus_patch_erbs(BetaFunction(1))
+    assert any(p.surface.weights is not None for row in erbs.local_patches for p in row)
+    surf, cert = erbs_to_nurbs(erbs, 1e-6, max_degree=25)
+    assert not cert.exact and cert.bound <= 1e-6 and "stand-in bound" in cert.method
+    dev = _assert_within_bound(erbs, surf, cert, np.random.default_rng(91))
+    assert dev > 0.0
+    # the stand-ins are of the ERBS, not of the torus: the ERBS of differently parametrised torus patches
+    # leaves the torus by far more than the tolerance, and so does the result
+    (ua, ub), (va, vb) = erbs.domain
+    u, v = np.meshgrid(np.linspace(ua, ub, 40), np.linspace(va, vb, 30), indexing="ij")
+    off = np.abs(torus.signed_distance(erbs.evaluate(u, v).reshape(-1, 3)))
+    assert off.max() > 1e-4
+
+
+def test_nurbs_local_patches_unreachable_tolerance_reports_best_bound():
+    erbs, _ = _torus_patch_erbs(BetaFunction(1))
+    with pytest.raises(ToleranceUnreachableError, match="stand-ins") as info:
+        erbs_to_nurbs(erbs, 1e-12)   # default max_degree 11
+    assert info.value.limit is not None and info.value.limit > 1e-12
+
+
+def test_rational_patch_bound_holds_and_is_tight():
+    """The convex-hull bound of kernel.local_polynomial against dense sampling of N / w - P (the patch's own
+    rational evaluator): never below it, and within a small factor of it."""
+    from kernel.local_polynomial import fit_polynomial_patch, rational_patch_bound
+
+    rng = np.random.default_rng(92)
+    for _ in range(5):
+        poles = rng.normal(size=(3, 4, 3))
+        weights = rng.uniform(0.6, 1.6, (3, 4))
+        patch = BezierLocalPatch(poles, weights)
+        for deg in (3, 6):
+            poly = fit_polynomial_patch(patch.evaluate, deg, deg)
+            bound = rational_patch_bound(bezier.to_homogeneous(poles, weights), poly)
+            u, v = np.meshgrid(np.linspace(0, 1, 161), np.linspace(0, 1, 161), indexing="ij")
+            sampled = float(np.max(np.linalg.norm(patch.evaluate(u, v) - BezierLocalPatch(poly).evaluate(u, v),
+                                                  axis=-1)))
+            assert sampled <= bound
+            assert bound <= 20.0 * sampled + 1e-12
 
 
 # --------------------------------------------------------------------------- bad input and limits
