@@ -3,6 +3,7 @@
 #   make demo    venv + pip install ".[cadquery]", then write the demo models to out/
 #   make test    venv + pip install ".[cadquery,dev]" + Debian's FreeCAD 0.20, then the whole pytest suite
 #   make venv    only the virtual environment .venv (Debian's /usr/bin/python3, FreeCAD's Python)
+#   make bench   rerun the fast benchmarks and write bench/RESULTS.md (BENCH_RUN=all: also the slow ones)
 #   make clean   remove outputs, caches, build files and install stamps (keeps .venv)
 #   make distclean   clean, and remove .venv too
 #
@@ -68,7 +69,7 @@ endef
 .PHONY: help venv demo test bench clean distclean
 
 help:
-	@sed -n '3,8s/^# \{0,1\}//p' Makefile
+	@sed -n '3,9s/^# \{0,1\}//p' Makefile
 
 venv: $(STAMP_VENV)
 
@@ -110,9 +111,13 @@ test:
 	export FREECAD_LIB; echo "make: FREECAD_LIB=$$FREECAD_LIB"; \
 	MPLBACKEND=Agg QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox $(PY) -m pytest $(PYTEST_ARGS)
 
-# benchmarks (not tests): each script prints its table of ratios against the reference on the same input
+# benchmarks (not tests): bench/summary.py reruns the fast scripts (blends, blend pairs, corners, ERB
+# throughput; a few minutes) and writes bench/RESULTS.md, a summary table with ratios against OCC over all
+# bench/RESULTS_*.md; the slow ones (ERBS to NURBS ~12 min, the long fuzz run ~8 min) are read from their
+# stored tables unless BENCH_RUN=all (or names: BENCH_RUN="corners erbs_to_nurbs")
+BENCH_RUN ?= fast
 bench: $(STAMP_TEST)
-	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) "$$b"; done
+	$(PY) bench/summary.py --run $(BENCH_RUN)
 
 clean:
 	rm -rf $(OUT) build dist *.egg-info .pytest_cache .hypothesis $(STAMP_DEMO) $(STAMP_TEST)

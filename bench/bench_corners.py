@@ -1,13 +1,18 @@
 """Corner blends: ours (kernel.corner) against OCC's fillet of the same solid's edges at a vertex, in one run.
 
-Cases (anchors.md 1.6): box corners with radii (2, 2, 2), (1, 1, 3), (1, 2, 3); Krasauskas's corner; the 4-edge pyramid apex
-(r = 0.5).  OCC: BRepFilletAPI_MakeFillet on the edges at the vertex (defaults).  Both are measured the
-same way, by OCC: along every edge shared by two faces that are new in the result (blends, corner
-patches) or between a new face and an old one, the tangent-plane angle of the two faces at sampled points
-(G1 jump) and the edge tolerance (gap); plus the corner patch poles and the time.  Ours: the corner job's
-own measure (occ_boundary_measure: OCC evaluation on both sides of every shared boundary).
+Cases (anchors.md 1.6): box corners with radii (2, 2, 2), (1, 1, 3), (1, 2, 3); Krasauskas's corner; the
+pyramid apex with 4 edges (a wedge), 5 and 6 edges (regular pyramids, faces at 50 degrees to the axis),
+r = 0.5; the 6-way pipe cross (three unit cylinders along x, y, z fused; the concave vertex
+(1, 1, 1)/sqrt(2)) at r = 0.2 and 0.5.  OCC: BRepFilletAPI_MakeFillet on the edges at the vertex
+(defaults).  Both are measured the same way, by OCC: along every edge shared by two faces that are new in
+the result (blends, corner patches) or between a new face and one through the vertex, the tangent-plane
+angle of the two faces at sampled points (G1 jump) and the edge tolerance (gap); plus the corner patch
+poles and the time.  Ours: the corner job's own measure (occ_boundary_measure: OCC evaluation on both
+sides of every shared boundary).  On the pipe cross the blends of the three edges run out at the edges'
+far vertices (1, 1, -1)/sqrt(2) etc. into unfilleted edges, which are not G1 by design, so there OCC's
+result is measured only within 0.7 of the vertex (half the distance to those vertices).
 
-Writes ``bench/RESULTS_corners.md``.  Run: ``.venv/bin/python bench/bench_corners.py``.
+Writes ``bench/RESULTS_corners.md``.  Run: ``.venv/bin/python bench/bench_corners.py`` (about 12 s).
 """
 
 from __future__ import annotations
@@ -27,10 +32,13 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface  # noqa: E402
 from OCP.BRepCheck import BRepCheck_Analyzer  # noqa: E402
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet  # noqa: E402
 from OCP.BRepLProp import BRepLProp_SLProps  # noqa: E402
-from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeWedge  # noqa: E402
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse  # noqa: E402
+from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakePolygon,  # noqa: E402
+                                BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing)
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeWedge  # noqa: E402
 from OCP.GeomAbs import GeomAbs_BSplineSurface  # noqa: E402
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf  # noqa: E402
-from OCP.gp import gp_Pnt  # noqa: E402
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt  # noqa: E402
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED  # noqa: E402
 from OCP.TopExp import TopExp  # noqa: E402
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape  # noqa: E402
@@ -39,7 +47,7 @@ from OCP.TopoDS import TopoDS  # noqa: E402
 from freecad_blendspline.backends import get_backend  # noqa: E402
 from freecad_blendspline.job_corner import occ_boundary_measure  # noqa: E402
 from kernel.corner import corner_blend  # noqa: E402
-from kernel.quadrics import Plane  # noqa: E402
+from kernel.quadrics import Cylinder, Plane  # noqa: E402
 
 OCP_BACKEND = get_backend("ocp")
 
@@ -75,10 +83,11 @@ def _on_support(face, vertex) -> bool:
     return proj.NbPoints() > 0 and proj.LowerDistance() < 1e-7
 
 
-def occ_measure(shape, fillet_faces, vertex):
+def occ_measure(shape, fillet_faces, vertex, within=None):
     """(G1 jump in degrees, largest edge tolerance, poles of the fillet's B-spline faces) over the edges
     between two fillet faces, or between a fillet face and a face through the vertex (the support faces
-    the blends must be tangent to); sharp edges where a blend runs out into other faces are not G1 edges."""
+    the blends must be tangent to); sharp edges where a blend runs out into other faces are not G1 edges.
+    ``within``: only sample points at most that far from the vertex, and only edges with such points."""
     emap = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, emap)
     g1, gap, poles, seen = 0.0, 0.0, 0, set()
@@ -90,10 +99,15 @@ def occ_measure(shape, fillet_faces, vertex):
         if not any(new) or not all(n or _on_support(f, vertex) for f, n in zip(faces, new)):
             continue
         e = TopoDS.Edge_s(emap.FindKey(i))
-        gap = max(gap, BRep_Tool.Tolerance_s(e))
         c = BRepAdaptor_Curve(e)
-        for t in np.linspace(c.FirstParameter(), c.LastParameter(), 23)[1:-1]:
-            p = np.array(c.Value(float(t)).Coord())
+        ts = np.linspace(c.FirstParameter(), c.LastParameter(), 23)[1:-1]
+        pts = [np.array(c.Value(float(t)).Coord()) for t in ts]
+        if within is not None:
+            pts = [p for p in pts if np.linalg.norm(p - vertex) <= within]
+            if not pts:
+                continue
+        gap = max(gap, BRep_Tool.Tolerance_s(e))
+        for p in pts:
             n0, n1 = _normal(faces[0], p), _normal(faces[1], p)
             if n0 is None or n1 is None:
                 continue
@@ -121,14 +135,16 @@ def cases():
     out = []
     for radii in ((2.0, 2.0, 2.0), (1.0, 1.0, 3.0), (1.0, 2.0, 3.0)):
         out.append((f"box corner {radii}", box, np.zeros(3), planes, radii, (-1, -1, -1),
-                    lambda e_dir, radii=radii: next(radii[k] for k, a in axes.items() if abs(abs(e_dir @ a) - 1) < 1e-9)))
+                    lambda e_dir, radii=radii: next(radii[k] for k, a in axes.items()
+                                                    if abs(abs(e_dir @ a) - 1) < 1e-9), None))
     # Krasauskas's corner (canal_digest C): planes x = 3/2, y = 3/2, z = 1, radii 3/2 (the z-edge), 1 (the
     # x-edge) and 11/20 (the y-edge), the solid on the negative side of each
     kbox = BRepPrimAPI_MakeBox(gp_Pnt(-5.0, -5.0, -5.0), gp_Pnt(1.5, 1.5, 1.0)).Shape()
     kplanes = (Plane((1.5, 0, 0), (1, 0, 0)), Plane((0, 1.5, 0), (0, 1, 0)), Plane((0, 0, 1.0), (0, 0, 1)))
     kr = {0: 1.5, 1: 1.0, 2: 0.55}
     out.append(("Krasauskas corner (3/2, 1, 11/20)", kbox, np.array([1.5, 1.5, 1.0]), kplanes, (1.5, 1.0, 0.55),
-                (-1, -1, -1), lambda e_dir: next(kr[k] for k, a in axes.items() if abs(abs(e_dir @ a) - 1) < 1e-9)))
+                (-1, -1, -1), lambda e_dir: next(kr[k] for k, a in axes.items() if abs(abs(e_dir @ a) - 1) < 1e-9),
+                None))
     wedge = BRepPrimAPI_MakeWedge(10.0, 10.0, 10.0, 5.0, 5.0, 5.0, 5.0).Shape()  # apex (5, 10, 5)
     apex = np.array([5.0, 10.0, 5.0])
     side = []
@@ -140,13 +156,58 @@ def cases():
             side.append(Plane(apex, n))
     ang = [math.atan2(p.frame.z_dir[2], p.frame.z_dir[0]) for p in side]
     side = [side[k] for k in np.argsort(ang)]
-    out.append(("pyramid apex, 4 edges, r = 0.5", wedge, apex, tuple(side), (0.5,) * 4, (-1,) * 4, lambda e_dir: 0.5))
+    out.append(("pyramid apex, 4 edges, r = 0.5", wedge, apex, tuple(side), (0.5,) * 4, (-1,) * 4, lambda e_dir: 0.5,
+                None))
+    for n in (5, 6):
+        solid, normals = _pyramid(n)
+        out.append((f"pyramid apex, {n} edges, r = 0.5", solid, np.zeros(3),
+                    tuple(Plane((0, 0, 0), m) for m in normals), (0.5,) * n, (-1,) * n, lambda e_dir: 0.5, None))
+    cross = _pipe_cross()
+    vertex = np.full(3, 1.0 / math.sqrt(2.0))
+    cyls = tuple(Cylinder((0, 0, 0), a, 1.0) for a in np.eye(3))
+    for r in (0.2, 0.5):
+        out.append((f"6-way pipe cross, r = {r}", cross, vertex, cyls, (r,) * 3, (1, 1, 1),
+                    lambda e_dir, r=r: r, 0.7))
     return out
 
 
+def _pyramid(n, beta=math.radians(50.0), height=10.0):
+    """The regular n-sided pyramid with its apex at the origin, faces ``m_k . x = 0`` with outward
+    normals m_k = (cos a_k sin beta, sin a_k sin beta, cos beta), a_k = 2 pi k / n, and base z = -height
+    (sewn from planar faces).  Returns (solid, the m_k in order around the apex)."""
+    normals = [np.array([math.cos(2 * math.pi * k / n) * math.sin(beta), math.sin(2 * math.pi * k / n) * math.sin(beta),
+                         math.cos(beta)]) for k in range(n)]
+    base = []
+    for k in range(n):
+        d = np.cross(normals[k], normals[(k + 1) % n])
+        base.append(d * (-height / d[2]))             # edge k (faces k, k+1) meets the base here
+
+    def face(pts):
+        poly = BRepBuilderAPI_MakePolygon()
+        for p in pts:
+            poly.Add(gp_Pnt(*map(float, p)))
+        poly.Close()
+        return BRepBuilderAPI_MakeFace(poly.Wire(), True).Face()
+
+    sew = BRepBuilderAPI_Sewing(1e-7)
+    for k in range(n):
+        sew.Add(face([np.zeros(3), base[(k - 1) % n], base[k]]))
+    sew.Add(face(base[::-1]))
+    sew.Perform()
+    return BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(sew.SewedShape())).Solid(), normals
+
+
+def _pipe_cross(half_length=4.0):
+    """Three unit cylinders along x, y and z through the origin, 2 half_length long, fused."""
+    cyls = [BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(*map(float, -half_length * a)), gp_Dir(*map(float, a))), 1.0,
+                                     2.0 * half_length).Shape() for a in np.eye(3)]
+    return BRepAlgoAPI_Fuse(BRepAlgoAPI_Fuse(cyls[0], cyls[1]).Shape(), cyls[2]).Shape()
+
+
 def main() -> None:
+    t_run = time.perf_counter()
     rows = []
-    for name, solid, vertex, quadrics, radii, sides, radius_of in cases():
+    for name, solid, vertex, quadrics, radii, sides, radius_of, within in cases():
         edges = _edges_at(solid, vertex)
         t0 = time.perf_counter()
         mk = BRepFilletAPI_MakeFillet(solid)
@@ -166,7 +227,7 @@ def main() -> None:
             fillet = [TopoDS.Face_s(f) for i in range(1, mk.NbSurfaces() + 1) for f in mk.NewFaces(i)]
             fillet += [f for f in _faces(shape) if not any(f.IsSame(g) for g in fillet)
                        and BRepAdaptor_Surface(f, True).GetType() == GeomAbs_BSplineSurface]  # corner patches
-            g1, gap, poles = occ_measure(shape, fillet, vertex)
+            g1, gap, poles = occ_measure(shape, fillet, vertex, within)
             occ = ("ok", g1, gap, poles, BRepCheck_Analyzer(shape).IsValid())
         t0 = time.perf_counter()
         try:
@@ -184,13 +245,15 @@ def main() -> None:
              "of new faces (OCC: BRepLProp normals at 21 points per edge of its result; ours: OCC evaluation on "
              "both sides of every shared boundary of the kernel's corner). Gap: OCC's largest edge tolerance / "
              "our largest boundary distance measured by OCC. Poles: B-spline corner/blend poles (OCC: all new "
-             "B-spline faces; ours: the corner patches). Time: OCC's whole fillet / our corner construction.", "",
+             "B-spline faces; ours: the corner patches). Time: OCC's whole fillet / our corner construction. "
+             "Pipe cross: OCC's result measured only within 0.7 of the vertex (its blends run out at the edges' "
+             "far vertices into unfilleted edges, which are not G1 by design).", "",
              "| case | OCC G1 (deg) | OCC gap | OCC poles | OCC valid | OCC s | ours | ours G1 (deg) | ours gap "
              "| ours corner poles | ours s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, occ, t_occ, ours in rows:
         lines.append(f"| {name} | {occ[1]:.3g} | {occ[2]:.2g} | {occ[3]} | {occ[4]} | {t_occ:.3f} | {ours[0]} | "
                      f"{ours[1]:.3g} | {ours[2]:.2g} | {ours[3]} | {ours[4]:.3f} |")
-    lines.append("")
+    lines += ["", f"Whole run: {time.perf_counter() - t_run:.1f} s (`bench/bench_corners.py`, one process).", ""]
     with open(os.path.join(ROOT, "bench", "RESULTS_corners.md"), "w") as fh:
         fh.write("\n".join(lines))
     print("wrote bench/RESULTS_corners.md")

@@ -83,6 +83,16 @@ Three constructions, chosen by the radii (canal_digest.md B and F.5; anchors.md 
   setback, a transition that folds (balls larger than its spine's bend) or cuts another face is
   retried 2 and 4 times longer.
 
+**Edge lengths** (``edge_lengths``; the faces themselves are unbounded): the corner uses, along edge
+k, the arc length from the vertex (the common point of the faces) to the farthest foot on the edge
+of its points on faces k and k + 1: the ends of the edge blends' cut arcs (where each stops being part
+of the corner; at the setback for a transition) and the contacts of the corner faces
+(:func:`corner_edge_needs`).  A sphere corner of perpendicular planes needs r along each edge, a box
+corner (1, 2, 3) needs (5, 3, 5): R + setback on the edges with r != R, and on the x edge the width 3
+of the r = 3 blend on the face z = 0.  An edge shorter than that is RadiusTooLargeError with the
+largest t such that t * radii fit (closed form on planes, where the corner is similar in t about the
+vertex; a secant search otherwise).
+
 Measurement (:func:`measure_corner`, independent of the constructions): along every shared boundary
 (:class:`Boundary`) points of one side are projected on the other (a NURBS face: Gauss-Newton
 from the nearest of a grid; a quadric: its analytic distance) and the normals compared
@@ -107,7 +117,8 @@ from .nurbs import NurbsSurface
 from .quadrics import Cylinder, Frame, Plane, Quadric, Torus, circle_arc_nurbs
 
 __all__ = ["CornerFace", "Boundary", "CornerBlend", "corner_blend", "corner_point", "sphere_triangle",
-           "transition_surface", "boundary_samples", "measure_corner", "fold_measure", "DEFAULT_TOLERANCE"]
+           "transition_surface", "boundary_samples", "measure_corner", "fold_measure", "corner_edge_needs",
+           "DEFAULT_TOLERANCE"]
 
 DEFAULT_TOLERANCE = 1e-6
 G1_GOAL_DEG = 0.01   # issue 6: tangent-plane jump along every boundary, degrees
@@ -1018,13 +1029,256 @@ def _check_radius_limits(qs, rs, sides) -> None:
         raise RadiusTooLargeError("; ".join(m for _, m in bad), limit=min(lim for lim, _ in bad))
 
 
+# --------------------------------------------------------------------------- edge lengths
+
+
+def _check_edge_lengths_input(edge_lengths: Any, n: int) -> tuple[float, ...] | None:
+    """None, or n lengths (inf for an entry None or inf: that edge is unbounded)."""
+    if edge_lengths is None:
+        return None
+    try:
+        ls = tuple(edge_lengths)
+    except TypeError:
+        raise BadInputError(f"edge_lengths must be {n} positive lengths (one per edge k between surfaces k and "
+                            f"k + 1), or None, got {edge_lengths!r}") from None
+    if len(ls) != n:
+        raise BadInputError(f"edge_lengths must be {n} positive lengths (one per edge k between surfaces k and "
+                            f"k + 1) for {n} surfaces, got {edge_lengths!r}")
+    out = []
+    for k, v in enumerate(ls):
+        if v is None:
+            out.append(math.inf)
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or math.isnan(float(v)):
+            raise BadInputError(f"edge_lengths[{k}] must be a number (or None for an unbounded edge), got {v!r}")
+        if not float(v) > 0:
+            raise BadInputError(f"edge_lengths[{k}] must be positive, got {v!r}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _on_both(qa: Quadric, qb: Quadric, x: np.ndarray, scale: float) -> np.ndarray:
+    """x moved onto the intersection curve of qa and qb: Newton with the minimum-norm step on the
+    two signed distances (their gradients are the unit normals)."""
+    for _ in range(12):
+        f = np.array([float(qa.signed_distance(x)), float(qb.signed_distance(x))])
+        if np.max(np.abs(f)) <= 1e-15 * scale:
+            break
+        jac = np.array([np.asarray(qa.normal(x), dtype=float).reshape(3),
+                        np.asarray(qb.normal(x), dtype=float).reshape(3)])
+        x = x - jac.T @ np.linalg.solve(jac @ jac.T, f)
+    return x
+
+
+def _edge_tangent(qa: Quadric, qb: Quadric, x: np.ndarray, like: np.ndarray) -> np.ndarray:
+    t = np.cross(np.asarray(qa.normal(x), dtype=float).reshape(3), np.asarray(qb.normal(x), dtype=float).reshape(3))
+    norm = float(np.linalg.norm(t))
+    if norm <= 1e-9:
+        raise BadInputError("two faces of the corner are tangent along their edge: no edge direction to "
+                            "measure the edge length along")
+    t = t / norm
+    return t if float(t @ like) >= 0 else -t
+
+
+def _arc_step(chord: np.ndarray, t0: np.ndarray, t1: np.ndarray) -> float:
+    """Arc length of a short curve piece from its chord and end tangents: the circular arc with the
+    same turning angle theta, ``|chord| (theta/2) / sin(theta/2)`` (exact on circles and lines)."""
+    half = 0.5 * math.atan2(float(np.linalg.norm(np.cross(t0, t1))), float(t0 @ t1))
+    c = float(np.linalg.norm(chord))
+    return c if half <= 1e-8 else c * half / math.sin(half)
+
+
+def _arc_to_feet(qa: Quadric, qb: Quadric, vertex: np.ndarray, t0: np.ndarray, pts: np.ndarray,
+                 scale: float) -> np.ndarray:
+    """Arc length along the edge (the intersection curve of qa and qb) from ``vertex`` in direction
+    ``t0`` to the foot of each point: the edge point X whose normal plane passes through it,
+    ``(P - X).T(X) = 0``.  Two planes: ``(P - V).t0`` exactly.  Otherwise the edge is traced by steps
+    of 1/64 of the farthest point's distance (tangent predictor, Newton corrector onto both faces,
+    chord lengths) until every point is passed; the largest foot is refined by secant steps on
+    ``(P - X(delta)).T(delta)`` from the last trace point before it; a step's arc length is that of
+    the circular arc with the step's chord and turning angle (:func:`_arc_step`).  Points behind the vertex get
+    their (negative) projection on t0."""
+    base = (pts - vertex) @ t0
+    if isinstance(qa, Plane) and isinstance(qb, Plane):
+        return base
+    out = base.copy()
+    todo = base > 0
+    if not np.any(todo):
+        return out
+    reach = float(np.max(np.linalg.norm(pts - vertex, axis=1)))
+    h = reach / 64.0
+    x, tan, s = vertex.copy(), t0.copy(), 0.0
+    g_prev = (pts - x) @ tan
+    start = np.zeros(len(pts), dtype=int)
+    trace = [(x, tan, s)]
+    while np.any(todo) and s <= 4.0 * reach + h:
+        x_new = _on_both(qa, qb, x + h * tan, scale)
+        tan_new = _edge_tangent(qa, qb, x_new, tan)
+        s_new = s + _arc_step(x_new - x, tan, tan_new)
+        g = (pts - x_new) @ tan_new
+        hit = todo & (g <= 0)
+        out[hit] = s + (s_new - s) * g_prev[hit] / (g_prev[hit] - g[hit])
+        start[hit] = len(trace) - 1
+        todo &= ~hit
+        x, tan, s, g_prev = x_new, tan_new, s_new, g
+        trace.append((x, tan, s))
+    out[todo] = s   # not reached within 4x the farthest distance (a closed or turning edge): at least this
+    k = int(np.argmax(out))
+    if out[k] > 0 and not todo[k]:
+        x0, tan0, s0 = trace[start[k]]
+        p = pts[k]
+
+        def g_of(delta: float) -> tuple[float, np.ndarray]:
+            xd = _on_both(qa, qb, x0 + delta * tan0, scale)
+            return float((p - xd) @ _edge_tangent(qa, qb, xd, tan0)), xd
+
+        d0, d1 = 0.0, out[k] - s0
+        f0, f1 = float((p - x0) @ tan0), g_of(d1)[0]
+        for _ in range(30):
+            if f1 == f0:
+                break
+            d2 = d1 - f1 * (d1 - d0) / (f1 - f0)
+            d0, f0, d1 = d1, f1, d2
+            f1, xd = g_of(d1)
+            if abs(d1 - d0) <= 1e-15 * scale:
+                break
+        xk = g_of(d1)[1]
+        out[k] = s0 + _arc_step(xk - x0, tan0, _edge_tangent(qa, qb, xk, tan0))
+    return out
+
+
+def corner_edge_needs(corner: CornerBlend, samples: int = 41) -> tuple[float, ...]:
+    """How much of each edge the corner uses: for edge k (between faces k and k + 1) the largest
+    arc length along the edge, from the vertex (the common point of all faces, Newton from the
+    vertex ball's centre), to the feet (:func:`_arc_to_feet`) of the corner's points on face k or
+    k + 1: the ends of every edge blend's cut arc (where it stops being part of the corner and its
+    ball centre sits at the setback) and ``samples`` points along every contact of a corner face
+    (sphere, torus, transition) with a face.  The edge's direction is the one towards the kept edge
+    blend k.  A sphere corner of three perpendicular planes needs r along each edge; a spherical
+    corner ``R + setback`` along an edge with r != R, and on a face the largest contact width of the
+    blends and transitions on it."""
+    qs = corner.quadrics
+    n = len(qs)
+    centre, R = corner.vertex_ball
+    vertex = corner_point(qs, [1] * n, 0.0, near=centre)
+    scale = _scale(qs, [R])
+    pts = []
+    faces = corner.faces
+    for bd in corner.boundaries:
+        surf = faces[bd.face].surface
+        if bd.face < n and bd.target[0] == "face":          # an edge blend's cut arc: its two ends
+            u, v = _side_params(surf, bd.side, 2)
+        elif bd.face >= n and bd.target[0] == "quadric":     # a corner face's contact with a face
+            u, v = _side_params(surf, bd.side, samples)
+        else:
+            continue
+        pts.append(surf.evaluate(u, v))
+    pts = np.concatenate(pts)
+    needs = []
+    for k in range(n):
+        qa, qb = qs[k], qs[(k + 1) % n]
+        on = ((np.abs(np.asarray(qa.signed_distance(pts), dtype=float)) <= 1e-7 * scale)
+              | (np.abs(np.asarray(qb.signed_distance(pts), dtype=float)) <= 1e-7 * scale))
+        mine = pts[on]
+        ef = corner.edge_faces[k].surface
+        (a, b), (c, d) = ef.domain
+        kept = ef.evaluate(np.array([0.5 * (a + b)]), np.array([0.5 * (c + d)]))[0]
+        like = kept - vertex
+        t0 = _edge_tangent(qa, qb, vertex, like)
+        needs.append(float(np.max(_arc_to_feet(qa, qb, vertex, t0, mine, scale), initial=0.0)))
+    return tuple(needs)
+
+
+def _require_edge_lengths(built: CornerBlend, lengths, qs, rs, sides, sb, vertex_radius, given_length, p, tol):
+    """RadiusTooLargeError when an edge is shorter than the corner needs on it
+    (:func:`corner_edge_needs`), with the largest t such that the radii t * radii fit: t = min_k
+    L_k / need_k where the construction is similar in t about the vertex (planes, default setback and
+    vertex ball: every length scales with the radii), else by safeguarded secant steps on the same test
+    (the corner built at t * radii and its needs compared; bisection where it does not build) to a
+    relative 1e-7, t on the side that fits."""
+    needs = corner_edge_needs(built)
+    bad = [k for k in range(len(qs)) if needs[k] > lengths[k]]
+    if not bad:
+        return
+    similar = all(isinstance(q, Plane) for q in qs) and sb is None and vertex_radius is None
+    n = len(qs)
+
+    def excess(t: float) -> float:
+        """max_k need_k(t) / L_k - 1 at radii t * radii (<= 0: fits; inf: no corner at all)."""
+        trs = tuple(t * r for r in rs)
+        length = 2.0 * max(trs) if given_length is None else float(given_length)
+        try:
+            _check_radius_limits(qs, trs, sides)
+            e, c, b, ball, _, m = _construct(qs, trs, sides, sb, vertex_radius, length, p, tol)
+            cb = CornerBlend(tuple(e), tuple(c), tuple(b), qs, Certificate(tol, 0.0, 0.0, 0, "pending", exact=True),
+                             0.0, 0.0, 1.0, m, ball)
+            ns = corner_edge_needs(cb)
+        except (BadInputError, RadiusTooLargeError, NoContactError, UnsupportedError):
+            return math.inf
+        return max(ns[k] / lengths[k] - 1.0 for k in range(n))
+
+    t_lin = min(lengths[k] / needs[k] for k in range(n) if needs[k] > 0)
+    if similar:
+        t = t_lin * (1.0 - 1e-12)   # so that the reported radii themselves pass the test despite rounding
+    else:
+        # secant steps on the excess (nearly linear in t) kept inside the bracket, each estimate followed
+        # by a probe 1e-7 to the other side so the bracket closes from both ends; midpoints where a
+        # corner fails to build
+        hi, f_hi = 1.0, max(needs[k] / lengths[k] - 1.0 for k in range(n))
+        lo, f_lo = t_lin, excess(t_lin)
+        last = [(hi, f_hi), (lo, f_lo)]
+        while f_lo > 0:
+            hi, f_hi = lo, f_lo
+            if lo < 1e-9:
+                lo, f_lo = 0.0, -1.0
+                break
+            lo, f_lo = 0.5 * lo, excess(0.5 * lo)
+            last.append((lo, f_lo))
+        rel = 1e-7
+        for _ in range(40):
+            if hi - lo <= 4 * rel * hi:
+                break
+            (t1, f1), (t2, f2) = last[-2:]
+            est = t2 - f2 * (t2 - t1) / (f2 - f1) if math.isfinite(f1 + f2) and f1 != f2 else math.nan
+            if not lo + rel * hi <= est <= hi - rel * hi:
+                est = 0.5 * (lo + hi)
+            f = excess(est)
+            last.append((est, f))
+            if f <= 0:
+                lo, f_lo = est, f
+                probe = min(est * (1 + rel), 0.5 * (est + hi))
+            else:
+                hi, f_hi = est, f
+                probe = max(est * (1 - rel), 0.5 * (est + lo))
+            if abs(f) <= 10 * rel:
+                f = excess(probe)
+                if f <= 0:
+                    lo, f_lo = max(lo, probe), f
+                else:
+                    hi, f_hi = min(hi, probe), f
+        t = lo
+    limit = tuple(t * r for r in rs)
+    what = ", ".join(f"edge {k} (between surfaces {k} and {(k + 1) % n}, radius {rs[k]:g}) has length "
+                     f"{lengths[k]:.12g} and the corner needs {needs[k]:.12g} of it" for k in bad)
+    if max(rs) - min(rs) <= 1e-12 * max(rs):
+        fit = f"the largest radius that fits is {limit[0]:.12g}"
+    else:
+        fit = ("the largest radii that fit in the same proportions are ("
+               + ", ".join(f"{r:.12g}" for r in limit) + f"), {t:.12g} times the given ones")
+    exc = RadiusTooLargeError(f"the radii {list(rs)} do not fit the edges: {what}; {fit}", limit=max(limit))
+    exc.radii_limit = limit
+    exc.scale_limit = t
+    exc.edge_needs = needs
+    raise exc
+
+
 # --------------------------------------------------------------------------- entry point
 
 
 def corner_blend(quadrics: Sequence[Quadric], radii: Sequence[float], ball_side: Sequence[int],
                  setback: float | None = None, near: Any = None, tolerance: float = DEFAULT_TOLERANCE, *,
                  vertex_radius: float | None = None, length: float | None = None,
-                 samples: int = 41) -> CornerBlend:
+                 samples: int = 41, edge_lengths: Sequence[float | None] | None = None) -> CornerBlend:
     """The edge blends at the vertex of three (or more) quadric faces, trimmed, and the corner faces
     that close them (module docstring: sphere, torus or spherical corner).
 
@@ -1038,6 +1292,11 @@ def corner_blend(quadrics: Sequence[Quadric], radii: Sequence[float], ball_side:
     radii (then with ``vertex_radius`` or ``1.5 r``).  ``vertex_radius`` R: the vertex ball
     (default the median radius).  ``length``: how far the edge blends are kept beyond the cut
     (default 2 max(radii)).  ``near``: start of the vertex search on curved faces.
+    ``edge_lengths`` (module docstring, *Edge lengths*): one per edge k, the length of the solid's
+    edge between faces k and k + 1 from the vertex to its other end (None or inf: unbounded; the
+    default None: all unbounded).  RadiusTooLargeError when the corner uses more of an edge than it
+    has (:func:`corner_edge_needs`), with the largest radii that fit in the same proportions.  The
+    kept edge blends (``length``) are not clipped to the edge lengths.
     The certificate is exact (bound 0) with ``measured`` = the largest boundary gap, except for
     spherical corners on curved faces, whose transitions are fitted (bound = their measured fit
     deviation, :func:`curved_transition`); it also requires ``g1_max_deg <= 0.01`` and no fold
@@ -1050,25 +1309,17 @@ def corner_blend(quadrics: Sequence[Quadric], radii: Sequence[float], ball_side:
         vertex_radius = _finite_number(vertex_radius, "vertex_radius")
         if vertex_radius <= 0:
             raise BadInputError(f"vertex_radius must be positive, got {vertex_radius!r}")
+    given_length = length
     length = 2.0 * max(rs) if length is None else _finite_number(length, "length")
     if length <= 0:
         raise BadInputError(f"length must be positive, got {length!r}")
+    lengths = _check_edge_lengths_input(edge_lengths, len(qs))
     _check_radius_limits(qs, rs, sides)
-    equal = max(rs) - min(rs) <= 1e-12 * max(rs)
-    torus = None if equal or sb is not None or len(qs) != 3 else _torus_case(qs, rs, sides)
-    fit = (0.0, 0)
-    if equal and sb is None:
-        edges, corner, bnds, ball = _sphere_corner(qs, rs, sides, p, length)
-        method = "sphere"
-    elif torus is not None:
-        edges, corner, bnds, ball = _torus_corner(qs, rs, sides, torus, length)
-        method = "torus"
-    else:
-        vr = vertex_radius if vertex_radius is not None else (1.5 * rs[0] if equal else None)
-        edges, corner, bnds, ball, fit = _spherical_corner(qs, rs, sides, sb, vr, length, p, tol)
-        method = "spherical"
+    edges, corner, bnds, ball, fit, method = _construct(qs, rs, sides, sb, vertex_radius, length, p, tol)
     provisional = CornerBlend(tuple(edges), tuple(corner), tuple(bnds), qs,
                               Certificate(tol, 0.0, 0.0, 0, "pending", exact=True), 0.0, 0.0, 1.0, method, ball)
+    if lengths is not None:
+        _require_edge_lengths(provisional, lengths, qs, rs, sides, sb, vertex_radius, given_length, p, tol)
     gap, g1, _ = measure_corner(provisional, samples)
     fold = min(fold_measure(f.surface) for f in corner)
     nsamples = len(bnds) * samples
@@ -1089,3 +1340,22 @@ def corner_blend(quadrics: Sequence[Quadric], radii: Sequence[float], ball_side:
             f"{fold:.3g} (goals: gap <= {tol:g}, jump <= {G1_GOAL_DEG} degrees, fold measure > 0)", limit=gap)
     cert.require()
     return CornerBlend(tuple(edges), tuple(corner), tuple(bnds), qs, cert, g1, gap, fold, method, ball)
+
+
+def _construct(qs, rs, sides, sb, vertex_radius, length, p, tol):
+    """The faces and boundaries of the corner by the construction the radii select (module
+    docstring), unmeasured: (edges, corner faces, boundaries, vertex ball, fit, method)."""
+    equal = max(rs) - min(rs) <= 1e-12 * max(rs)
+    torus = None if equal or sb is not None or len(qs) != 3 else _torus_case(qs, rs, sides)
+    fit = (0.0, 0)
+    if equal and sb is None:
+        edges, corner, bnds, ball = _sphere_corner(qs, rs, sides, p, length)
+        method = "sphere"
+    elif torus is not None:
+        edges, corner, bnds, ball = _torus_corner(qs, rs, sides, torus, length)
+        method = "torus"
+    else:
+        vr = vertex_radius if vertex_radius is not None else (1.5 * rs[0] if equal else None)
+        edges, corner, bnds, ball, fit = _spherical_corner(qs, rs, sides, sb, vr, length, p, tol)
+        method = "spherical"
+    return edges, corner, bnds, ball, fit, method
