@@ -10,7 +10,7 @@ and tolerances 1e-4 .. 1e-10:
   ``GeomAPI_ProjectPointOnSurf``); OCC gives no bound.
 
 Writes ``bench/RESULTS_erbs_to_nurbs.md`` and ``bench/erbs_to_nurbs_poles.png``.
-Run: ``make bench`` or ``.venv/bin/python bench/bench_erbs_to_nurbs.py``.
+Run: ``.venv/bin/python bench/bench_erbs_to_nurbs.py`` (or ``make bench BENCH_RUN=erbs_to_nurbs``; plain ``make bench`` reads its stored table).
 """
 
 from __future__ import annotations
