@@ -1157,8 +1157,47 @@ def _surface_with_stand_ins(erbs: ErbsSurface, tolerance: float, max_degree: int
 # --------------------------------------------------------------------------- public
 
 
+def _pole_count(nurbs: NurbsCurve | NurbsSurface) -> int:
+    return int(nurbs.n_poles) if isinstance(nurbs, NurbsCurve) else int(np.prod(nurbs.shape))
+
+
+def _convert(erbs, tol: float, maxd: int, seam: str):
+    if isinstance(erbs, ErbsCurve):
+        return _curve(erbs, tol, maxd, seam)
+    try:
+        return _surface(erbs, tol, maxd, seam)
+    except UnsupportedError as exc:
+        if not _stand_ins_apply(erbs):
+            raise
+        return _surface_with_stand_ins(erbs, tol, maxd, seam, str(exc))
+
+
+def _best_within_budget(erbs, tol: float, maxd: int, seam: str, max_poles: int, poles: int):
+    """The error for a result above the pole budget: the tolerance is loosened by factors of 10 (at most 8
+    times) until a conversion fits the budget, and that conversion's proven bound is reported."""
+    from .errors import ToleranceUnreachableError
+
+    best, looser = None, tol
+    for _ in range(8):
+        looser *= 10.0
+        try:
+            nurbs, cert = _convert(erbs, looser, maxd, seam)
+        except (UnsupportedError, BadInputError):
+            break
+        except ToleranceUnreachableError:
+            continue
+        if _pole_count(nurbs) <= max_poles:
+            best = cert.bound
+            break
+    reach = (f"the best proven bound found within the budget is {best:.3g}" if best is not None else
+             f"no conversion up to tolerance {looser:g} fits the budget")
+    return ToleranceUnreachableError(
+        f"tolerance {tol:g} not met within the pole budget: the conversion needs {poles} poles, max_poles is "
+        f"{max_poles}; {reach}", limit=best)
+
+
 def erbs_to_nurbs(erbs: ErbsCurve | ErbsSurface, tolerance: float = 1e-8, max_degree: int = DEFAULT_MAX_DEGREE,
-                  seam: str = "periodic") -> tuple[NurbsCurve | NurbsSurface, Certificate]:
+                  seam: str = "periodic", max_poles: int | None = None) -> tuple[NurbsCurve | NurbsSurface, Certificate]:
     """Convert an ERBS curve or surface to a NURBS with the ERBS's own parametrisation.
 
     Parameters
@@ -1170,6 +1209,8 @@ def erbs_to_nurbs(erbs: ErbsCurve | ErbsSurface, tolerance: float = 1e-8, max_de
     tolerance : positive; the certificate's bound and measured deviation must be within it
     max_degree : 1..25 (default ``DEFAULT_MAX_DEGREE`` = 11, see there)
     seam : ``"periodic"`` (closed directions become periodic NURBS) or ``"clamped"`` (seam at t0)
+    max_poles : the pole budget (None: none); a result with more poles raises ``ToleranceUnreachableError``
+        reporting the best proven bound found within the budget (``limit``)
 
     Returns ``(nurbs, certificate)``.  Raises ``BadInputError`` (a ValueError) for a bad tolerance or
     ``max_degree`` or when the exact result needs a degree above ``max_degree`` (the message names both),
@@ -1180,13 +1221,12 @@ def erbs_to_nurbs(erbs: ErbsCurve | ErbsSurface, tolerance: float = 1e-8, max_de
     maxd = _check_max_degree(max_degree)
     if seam not in ("periodic", "clamped"):
         raise BadInputError(f"seam must be 'periodic' or 'clamped', got {seam!r}")
-    if isinstance(erbs, ErbsCurve):
-        return _curve(erbs, tol, maxd, seam)
-    if isinstance(erbs, ErbsSurface):
-        try:
-            return _surface(erbs, tol, maxd, seam)
-        except UnsupportedError as exc:
-            if not _stand_ins_apply(erbs):
-                raise
-            return _surface_with_stand_ins(erbs, tol, maxd, seam, str(exc))
-    raise BadInputError(f"erbs_to_nurbs needs an ErbsCurve or ErbsSurface, got {type(erbs).__name__}")
+    if max_poles is not None and (isinstance(max_poles, bool) or not isinstance(max_poles, (int, np.integer))
+                                  or max_poles < 2):
+        raise BadInputError(f"max_poles must be a whole number >= 2 or None, got {max_poles!r}")
+    if not isinstance(erbs, (ErbsCurve, ErbsSurface)):
+        raise BadInputError(f"erbs_to_nurbs needs an ErbsCurve or ErbsSurface, got {type(erbs).__name__}")
+    nurbs, cert = _convert(erbs, tol, maxd, seam)
+    if max_poles is not None and _pole_count(nurbs) > max_poles:
+        raise _best_within_budget(erbs, tol, maxd, seam, int(max_poles), _pole_count(nurbs))
+    return nurbs, cert

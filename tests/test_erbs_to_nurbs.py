@@ -744,3 +744,25 @@ def test_erb_surface_surrogates_per_row_follow_local_difference():
     ref = _quadrature_twin_surface(erbs).evaluate(u, v)
     got = OCP.evaluate_surface(OCP.surface_to_native(surf), u, v)
     assert float(np.max(np.linalg.norm(got - ref, axis=-1))) <= cert.bound + 1e-13 * _scale(ref)
+
+
+def test_pole_budget_reports_best_bound_within_it():
+    rng = np.random.default_rng(105)
+    erbs = _surface(rng, BetaFunction(1), n=(4, 4), deg=(3, 3), spread=0.05)
+    surf, cert = erbs_to_nurbs(erbs, 1e-6)
+    poles = int(np.prod(surf.shape))
+    assert erbs_to_nurbs(erbs, 1e-6, max_poles=poles)[0].shape == surf.shape   # the budget met exactly
+    with pytest.raises(ToleranceUnreachableError, match=f"needs {poles} poles, max_poles is {poles - 1}"):
+        erbs_to_nurbs(erbs, 1e-6, max_poles=poles - 1)   # exact Beta path: no looser conversion has fewer
+    erb = _surface(rng, ERBFunction(), n=(4, 4), deg=(3, 3), spread=0.05)
+    fine, _ = erbs_to_nurbs(erb, 1e-9)
+    coarse, coarse_cert = erbs_to_nurbs(erb, 1e-5)
+    budget = int(np.prod(coarse.shape))
+    assert budget < int(np.prod(fine.shape))
+    with pytest.raises(ToleranceUnreachableError, match="best proven bound found within the budget") as info:
+        erbs_to_nurbs(erb, 1e-9, max_poles=budget)
+    # the reported bound is a real conversion's: within the budget and no better than the 1e-9 request
+    assert 1e-9 < info.value.limit <= 1e-5
+    for bad in (0, 1, 2.5, True, "10"):
+        with pytest.raises(BadInputError, match="max_poles"):
+            erbs_to_nurbs(erb, 1e-6, max_poles=bad)
