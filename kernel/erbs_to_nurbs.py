@@ -1131,7 +1131,11 @@ def _surface_with_stand_ins(erbs: ErbsSurface, tolerance: float, max_degree: int
         except BadInputError as exc:
             if "above max_degree" not in str(exc):
                 raise
-            cap -= 1   # the B-function's degree on top of the stand-ins' is too much: lower the stand-ins'
+            # the B-function's degree on top of the stand-ins' is too much: lower the stand-ins' by the excess
+            import re
+            need = re.search(r"needs degree (\d+)", str(exc))
+            cap = min(cap, max(d for row in stand_in.local_patches for p in row for d in p.degree)) - (
+                max(1, int(need.group(1)) - max_degree) if need else 1)
             continue
         break
     else:  # pragma: no cover - cap 1 always fits a B-function the exact path accepted

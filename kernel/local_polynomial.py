@@ -42,6 +42,7 @@ SPLITS = 4
 """Sub-rectangles per direction for the convex-hull bound (tightens it by about SPLITS^-1 per degree)."""
 ROUNDING_RTOL = 1e-13
 """Allowance for the floating-point products and restrictions, relative to the pole scale."""
+_INTERNAL_MAX = 80
 
 
 @dataclass(frozen=True)
@@ -79,11 +80,13 @@ def rational_patch_bound(hom: np.ndarray, poly: np.ndarray, splits: int = SPLITS
     poly = np.asarray(poly, dtype=float)
     num, w = hom[..., :-1], hom[..., -1]
     p, q = poly.shape[0] - 1, poly.shape[1] - 1
-    err = bezier.elevate_patch(num, p, q) - bezier.product_patch(poly, w[..., None])
+    # internal polynomials of the bound may exceed OCC's degree limit (they are never output)
+    err = (bezier.elevate_patch(num, p, q, max_degree=_INTERNAL_MAX)
+           - bezier.product_patch(poly, w[..., None], max_degree=_INTERNAL_MAX))
     scale = max(1.0, float(np.max(np.abs(poly))), float(np.max(np.abs(num))) / max(float(np.min(w)), 1e-300))
     worst = 0.0
     edges = [(k / splits, (k + 1) / splits) for k in range(splits)]
-    we = bezier.elevate_patch(w[..., None], p, q)   # w in the degree of err, restricted with it
+    we = bezier.elevate_patch(w[..., None], p, q, max_degree=_INTERNAL_MAX)   # w in err's degree
     both = np.concatenate([err, we], axis=-1)
     for iu in edges:
         for iv in edges:

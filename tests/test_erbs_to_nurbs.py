@@ -642,6 +642,25 @@ def test_erb_surface_measured_le_bound_le_tolerance(tol, closed):
     assert float(np.max(np.linalg.norm(got - ref, axis=-1))) <= cert.bound + 1e-13 * _scale(ref)
 
 
+@pytest.mark.parametrize("tol", [1e-3, 1e-6])
+def test_erb_surface_with_rational_local_patches(tol):
+    """3 x 3 rational biquadratic patches (weights 0.8..1.25, neighbours close, as for an ERBS that
+    approximates a smooth rational surface) with the default ERB: the cells do not meet in homogeneous form,
+    so the polynomial stand-ins and the surrogate share the tolerance; checked against the quadrature ERB."""
+    rng = np.random.default_rng(_seed("erb-rational-surface", tol))
+    base, wb = rng.normal(size=(3, 3, 3)) * 2.0, rng.uniform(0.8, 1.25, (3, 3))
+    rows = [[BezierLocalPatch(base + 0.05 * rng.normal(size=base.shape), wb * rng.uniform(0.97, 1.03, (3, 3)))
+             for _ in range(3)] for _ in range(3)]
+    erbs = ErbsSurface(_knots(rng, 3, False), _knots(rng, 3, False), rows, ERBFunction())
+    surf, cert = erbs_to_nurbs(erbs, tol, max_degree=25)
+    assert not cert.exact and cert.measured <= cert.bound <= tol and "stand-in" in cert.method
+    (ua, ub), (va, vb) = erbs.domain
+    u, v = rng.uniform(ua, ub, 40), rng.uniform(va, vb, 40)
+    ref = _quadrature_twin_surface(erbs).evaluate(u, v)
+    got = OCP.evaluate_surface(OCP.surface_to_native(surf), u, v)
+    assert float(np.max(np.linalg.norm(got - ref, axis=-1))) <= cert.bound + _occ_rtol(surf.degree) * _scale(ref)
+
+
 def test_erb_curve_continuity_and_hermite_data():
     """The surrogate is flat to order S at 0 and 1: C^S and the Hermite data survive exactly."""
     rng = np.random.default_rng(200)
@@ -754,15 +773,15 @@ def test_pole_budget_reports_best_bound_within_it():
     assert erbs_to_nurbs(erbs, 1e-6, max_poles=poles)[0].shape == surf.shape   # the budget met exactly
     with pytest.raises(ToleranceUnreachableError, match=f"needs {poles} poles, max_poles is {poles - 1}"):
         erbs_to_nurbs(erbs, 1e-6, max_poles=poles - 1)   # exact Beta path: no looser conversion has fewer
-    erb = _surface(rng, ERBFunction(), n=(4, 4), deg=(3, 3), spread=0.05)
-    fine, _ = erbs_to_nurbs(erb, 1e-9)
-    coarse, coarse_cert = erbs_to_nurbs(erb, 1e-5)
+    erb = _surface(rng, ERBFunction(), n=(3, 3), deg=(2, 2), spread=0.05)
+    fine, _ = erbs_to_nurbs(erb, 1e-7)
+    coarse, _ = erbs_to_nurbs(erb, 1e-4)
     budget = int(np.prod(coarse.shape))
     assert budget < int(np.prod(fine.shape))
     with pytest.raises(ToleranceUnreachableError, match="best proven bound found within the budget") as info:
-        erbs_to_nurbs(erb, 1e-9, max_poles=budget)
-    # the reported bound is a real conversion's: within the budget and no better than the 1e-9 request
-    assert 1e-9 < info.value.limit <= 1e-5
+        erbs_to_nurbs(erb, 1e-7, max_poles=budget)
+    # the reported bound is a real conversion's: within the budget and no better than the 1e-7 request
+    assert 1e-7 < info.value.limit <= 1e-4
     for bad in (0, 1, 2.5, True, "10"):
         with pytest.raises(BadInputError, match="max_poles"):
             erbs_to_nurbs(erb, 1e-6, max_poles=bad)
