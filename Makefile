@@ -1,6 +1,6 @@
 # freecad-blendspline: set-up, demo and tests on Debian 12 (bookworm).
 #
-#   make demo    venv + pip install ".[cadquery]", then write the demo models to out/
+#   make demo    venv + pip install ".[cadquery,demo]", then blend the demo part into out/
 #   make test    venv + pip install ".[cadquery,dev]" + Debian's FreeCAD 0.20, then the whole pytest suite
 #   make venv    only the virtual environment .venv (Debian's /usr/bin/python3, FreeCAD's Python)
 #   make clean   remove outputs, caches, build files and install stamps (keeps .venv)
@@ -86,7 +86,7 @@ $(STAMP_VENV):
 
 $(STAMP_DEMO): $(STAMP_VENV) $(PROJECT_FILES)
 	rm -rf build *.egg-info
-	$(PIP) install ".[cadquery]"
+	$(PIP) install ".[cadquery,demo]"
 	rm -rf build *.egg-info
 	@touch $@
 
