@@ -40,7 +40,7 @@ APT_HINT = (
 
 PROBE = r'''
 """Runs inside FreeCAD's GUI: look at the BlendSpline workbench, write JSON, exit."""
-import json, os, sys, traceback
+import json, os, sys, time, traceback
 
 import FreeCAD
 import FreeCADGui
@@ -57,8 +57,12 @@ def save():
     os.replace(OUT + ".tmp", OUT)
 
 
+T0 = time.time()
+
+
 def stage(name):
     R["stage"] = name
+    R.setdefault("stage_started_s", {})[name] = round(time.time() - T0, 2)   # where the probe's time goes
     save()
 
 
@@ -138,7 +142,23 @@ def run_erbs_tools(mw):
     stage("erbs_curve")
     select(cyl, circle)
     FreeCADGui.runCommand("BlendSpline_ErbsCurve")
+    from freecad_blendspline.gui import task_erbs
+    panel = task_erbs.ACTIVE
+    wait_for(lambda: panel.created is not None, 5000)   # the preview follows the panel
+    made = panel.created if panel else None
+    ec = R["erbs_curve_panel"] = {"found": panel is not None, "open": FreeCADGui.Control.activeDialog(),
+                                  "preview_on_open": None if made is None else made.State,
+                                  "knots_shown": panel.spins["NumberOfKnots"].value() if panel else None}
+    panel.erb["ErbMu"].setText("0")   # outside (0, 1): the kernel refuses it
+    ec["bad_preview"] = panel.preview()
+    ec["bad_status"] = panel.status.text()
+    panel.erb["ErbMu"].setText("0.5")
+    panel.spins["NumberOfKnots"].setValue(8)
+    ec["good_accept"] = panel.accept()
+    ec["open_after_good"] = FreeCADGui.Control.activeDialog()
     curve = doc.getObject("ErbsCurve")
+    ec["knots"] = curve.NumberOfKnots if curve else None
+    ec["objects"] = [o.Name for o in doc.Objects]
     R["erbs_curve"] = None if curve is None else {
         "state": curve.State, "error": curve.Error, "bound": curve.CertificateBound,
         "edges": len(curve.Shape.Edges), "valid": curve.Shape.isValid(),
@@ -196,9 +216,13 @@ def run_erbs_tools(mw):
     doc.recompute()
     select(cyl2, lateral)
     FreeCADGui.runCommand("BlendSpline_ErbsSurface")
+    panel = task_erbs.ACTIVE
+    panel.live.setChecked(False)   # no preview with the default degrees: OK computes once
+    panel.spins["LocalDegreeV"].setValue(1)  # the default ERB: a certified approximate conversion
+    panel.tolerance.setText("1e-3")
+    R["erbs_surface_panel"] = {"accept": panel.accept(), "open_after": FreeCADGui.Control.activeDialog()}
     surf = doc.getObject("ErbsSurface")
-    surf.LocalDegreeV, surf.Tolerance = 1, 1e-3  # the default ERB: a certified approximate conversion
-    doc.recompute()
+    R["erbs_surface_panel"]["props"] = [surf.LocalDegreeV, surf.Tolerance, surf.KnotsU]
     select(surf)
     R["selection_states"]["erbs_surface"] = active_states()
     from freecad_blendspline.gui.features import make_convert_to_nurbs
@@ -299,6 +323,84 @@ def run_blend_tools(doc):
     p["max_radius"] = max_feasible_radius([(cup, rim)])[0]
     select()
     FreeCADGui.SendMsgToActiveView("ViewFit")
+    return cup, rim
+
+
+def wait_for(cond, ms):
+    """Run the event loop (timers fire) until cond() holds, at most ms milliseconds; cond()'s last value."""
+    end = time.time() + ms / 1000.0
+    while not cond() and time.time() < end:
+        QtGui.QApplication.processEvents()
+        time.sleep(0.01)
+    return cond()
+
+
+def run_edge_blend(doc, cup, rim):
+    """The rolling-ball blend of box edges: IsActive for edge selections, the task panel's live preview (a too
+    large radius, then a good one), OK, the base hidden under the blend, edit and Cancel."""
+    stage("edge_blend_selection")
+    from freecad_blendspline.gui import edge_blend
+    bx = doc.addObject("Part::Box", "EBox")
+    bx.Length, bx.Width, bx.Height = 10.0, 8.0, 6.0
+    bx.Placement.Base = FreeCAD.Vector(0, 40, 0)
+    doc.recompute()
+    local = [[(v.X, v.Y - 40, v.Z) for v in e.Vertexes] for e in bx.Shape.Edges]
+    z_edge = [f"Edge{i + 1}" for i, vs in enumerate(local) if all(abs(x - 10) + abs(y) < 1e-9 for x, y, _ in vs)][0]
+    y_edge = [f"Edge{i + 1}" for i, vs in enumerate(local) if all(abs(x) + abs(z - 6) < 1e-9 for x, _, z in vs)][0]
+    st = R["edge_states"] = {}
+    select_many([(bx, z_edge)])
+    st["one_edge"] = blend_states()
+    select_many([(bx, z_edge), (bx, y_edge)])
+    st["two_edges"] = blend_states()
+    select_many([(bx, z_edge), (cup, rim)])
+    st["edges_of_two_solids"] = blend_states()
+    select_many([(bx, z_edge), (bx, "Face1")])
+    st["edge_and_face"] = blend_states()
+
+    stage("edge_blend_panel")
+    select_many([(bx, z_edge)])
+    FreeCADGui.runCommand("BlendSpline_RollingBall")
+    panel = edge_blend.ACTIVE
+    wait_for(lambda: panel.created is not None, 5000)   # the preview follows the panel
+    p = R["edge_panel"] = {"found": panel is not None, "open": FreeCADGui.Control.activeDialog()}
+    made = panel.created
+    p["preview_on_open"] = None if made is None else {
+        "radius": made.Radius, "kinds": list(made.EdgeKinds), "volume": made.Shape.Volume,
+        "base_hidden": not bx.ViewObject.Visibility}
+    others = [o.Name for o in doc.Objects if o is not made]
+    panel.radius.setText("9")   # the box edge's limit is the narrower face's width, 8
+    wait_for(lambda: made.Radius == 9.0, 5000)   # the live preview's pause, then its recompute
+    p["bad_preview"] = {"radius": made.Radius, "state": made.State, "limit": made.LargestFeasibleRadius,
+                        "status": panel.status.text(), "base_shown": bx.ViewObject.Visibility}
+    p["bad_accept"] = panel.accept()
+    p["open_after_bad"] = FreeCADGui.Control.activeDialog()
+    p["others_valid"] = all("Invalid" not in doc.getObject(n).State for n in others)
+    panel.radius.setText("2")
+    p["good_accept"] = panel.accept()
+    p["open_after_good"] = FreeCADGui.Control.activeDialog()
+    p["created"] = [o.Name for o in doc.Objects if o.Name not in others]
+    p["feature"] = {"state": made.State, "radius": made.Radius, "kinds": list(made.EdgeKinds),
+                    "volume": made.Shape.Volume, "valid": made.Valid and made.Shape.isValid(),
+                    "base_hidden": not bx.ViewObject.Visibility, "visible": made.ViewObject.Visibility,
+                    "children": [o.Name for o in made.ViewObject.Proxy.claimChildren()],
+                    "icon": made.ViewObject.Proxy.getIcon(), "base": bx.Name}
+
+    stage("edge_blend_edit")
+    FreeCADGui.ActiveDocument.setEdit(made.Name)
+    QtGui.QApplication.processEvents()
+    panel = edge_blend.ACTIVE
+    e = R["edge_edit"] = {"found": panel is not None and panel.feature is made,
+                          "shown_radius": panel.radius.text() if panel else None}
+    panel.radius.setText("1.5")
+    e["preview"] = panel.preview()
+    e["preview_volume"] = made.Shape.Volume
+    e["reject"] = panel.reject()
+    e["after"] = {"radius": made.Radius, "volume": made.Shape.Volume, "open": FreeCADGui.Control.activeDialog(),
+                  "state": made.State}
+    select_many([(made, "Edge1")])
+    st["edge_of_the_blend"] = blend_states()
+    select()
+    FreeCADGui.SendMsgToActiveView("ViewFit")
 
 
 def screenshot(mw, path):
@@ -357,7 +459,8 @@ def run():
         FreeCADGui.runCommand("BlendSpline_About")
 
         run_erbs_tools(mw)
-        run_blend_tools(FreeCAD.ActiveDocument)
+        cup, rim = run_blend_tools(FreeCAD.ActiveDocument)
+        run_edge_blend(FreeCAD.ActiveDocument, cup, rim)
 
         stage("screenshot")
         if SHOT:
@@ -519,6 +622,10 @@ def test_about_command_and_menu(gui_run: dict) -> None:
 EXPECTED_EXCEPTION = "kernel.errors.ToleranceUnreachableError'>: requested tolerance 1e-16 not met"
 #: the probe's deliberately too large rolling-ball radius (6 in a cup whose limit is 5)
 EXPECTED_BLEND_EXCEPTION = "kernel.errors.RadiusTooLargeError'>: "
+#: ... and the edge blend's radius 9 on a box edge whose narrower face is 8 wide
+EXPECTED_EDGE_FAILURE = "radius 9 is too large"
+#: ... and the ERBS curve panel's balance mu = 0
+EXPECTED_ERBS_FAILURE = "mu must lie in the open interval (0, 1)"
 
 
 def traceback_blocks(text: str) -> list[list[str]]:
@@ -540,13 +647,15 @@ def traceback_blocks(text: str) -> list[list[str]]:
 def unexpected_tracebacks(text: str) -> list[list[str]]:
     """Tracebacks other than FreeCAD's report of the probe's deliberately failing Convert feature."""
     return [b for b in traceback_blocks(text)
-            if EXPECTED_EXCEPTION not in b[-1] and not (EXPECTED_BLEND_EXCEPTION in b[-1] and "radius 6" in b[-1])]
+            if EXPECTED_EXCEPTION not in b[-1] and not (EXPECTED_BLEND_EXCEPTION in b[-1] and (
+                "radius 6" in b[-1] or EXPECTED_EDGE_FAILURE in b[-1]))
+            and not ("<class 'ValueError'>: " in b[-1] and EXPECTED_ERBS_FAILURE in b[-1])]
 
 
 def test_no_python_errors_reported(gui_run: dict) -> None:
     """No traceback anywhere, no warning that names BlendSpline, and in FreeCAD's report only the errors of
     the two failures the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16, the
-    rolling-ball panel's radius 6 above the cup's limit 5)."""
+    rolling-ball panel's radius 6 above the cup's limit 5, the edge blend's radius 9 on a box edge of limit 8)."""
     streams = {"stdout": gui_run["stdout"], "stderr": gui_run["stderr"], "log": gui_run["log"]}
     # FreeCAD 0.20 reports a failing Python feature's exception with its traceback: only that one is expected
     tracebacks = [name for name, s in streams.items() if unexpected_tracebacks(s)]
@@ -556,12 +665,16 @@ def test_no_python_errors_reported(gui_run: dict) -> None:
     in_traceback = {line for block in traceback_blocks(gui_run["log"]) for line in block}
     expected = {"Err: Recompute failed! Please check report view."}  # FreeCAD's own note on that failure
     unexpected = [line for line in errors if "1e-16" not in line and "largest feasible radius is 5" not in line
+                  and EXPECTED_EDGE_FAILURE not in line and EXPECTED_ERBS_FAILURE not in line
                   and line not in in_traceback | expected]
     assert not unexpected, "\n".join(unexpected) + gui_run["context"]
     # the provoked failure is in the Report view, from the feature and from the panel
     assert any("Convert to NURBS failed" in line and "1e-16" in line for line in errors), errors
     assert any("Rolling-ball blend failed" in line and "largest feasible radius is 5" in line
                for line in errors), errors
+    assert any("ERBS curve failed" in line and EXPECTED_ERBS_FAILURE in line for line in errors), errors
+    assert any("Rolling-ball blend failed" in line and EXPECTED_EDGE_FAILURE in line
+               and "largest feasible radius is 7.99999" in line for line in errors), errors
     warnings = [line for line in log_lines if line.startswith("Wrn:") and "blendspline" in line.lower()]
     assert not warnings, "\n".join(warnings)
 
@@ -594,6 +707,21 @@ def test_is_active_follows_the_selection(gui_run: dict) -> None:
     assert states["erbs_curve"][convert] is True and states["erbs_curve"][curve] is False
     assert states["erbs_surface"][convert] is True and states["erbs_surface"][deviation] is False
     assert states["converted_erbs"][deviation] is True and states["converted_erbs"][convert] is False
+
+
+def test_erbs_panels(gui_run: dict) -> None:
+    """The ERBS curve command opens its panel with a preview (the feature exists at once); mu = 0 fails with
+    the kernel's reason in the panel, which stays open; 8 knots and mu = 0.5 are accepted.  The surface panel
+    takes its degree and tolerance."""
+    r = gui_run["result"] or {}
+    ec = r.get("erbs_curve_panel")
+    assert ec is not None, gui_run["context"]
+    assert ec["found"] and ec["open"] and ec["preview_on_open"] == ["Up-to-date"] and ec["knots_shown"] == 6
+    assert ec["bad_preview"] is False and "Failed" in ec["bad_status"] and EXPECTED_ERBS_FAILURE in ec["bad_status"]
+    assert ec["good_accept"] is True and not ec["open_after_good"] and ec["knots"] == 8
+    assert ec["objects"].count("ErbsCurve") == 1 and len([n for n in ec["objects"] if n.startswith("ErbsCurve")]) == 1
+    es = r["erbs_surface_panel"]
+    assert es["accept"] is True and not es["open_after"] and es["props"] == [1, 1e-3, 4]
 
 
 def test_erbs_curve_command(gui_run: dict) -> None:
@@ -658,7 +786,7 @@ def test_blend_commands_registered_and_active(gui_run: dict, repo_root: Path) ->
     ball, limit = BLEND_COMMANDS
     assert st["nothing"] == st["object"] == st["one_face"] == st["free_edge"] == {ball: False, limit: False}, st
     assert st["two_faces"] == {ball: True, limit: True}, st
-    assert st["quadric_edge"] == {ball: False, limit: True}, st
+    assert st["quadric_edge"] == {ball: True, limit: True}, st   # an edge of one solid: the edge blend
 
 
 def test_rolling_ball_task_panel(gui_run: dict) -> None:
@@ -675,3 +803,47 @@ def test_rolling_ball_task_panel(gui_run: dict) -> None:
     assert abs(f["max_radius"] - 5.0) < 1e-9 and f["valid"]
     assert Path(f["icon"]).name == "BlendSplineRollingBall.svg"
     assert abs(p["max_radius"] - 5.0) < 1e-9
+
+
+# ------------------------------------------------------------------------------------- rolling-ball edge blend
+
+
+def test_rolling_ball_command_follows_edge_selections(gui_run: dict) -> None:
+    st = (gui_run["result"] or {}).get("edge_states")
+    assert st is not None, gui_run["context"]
+    ball, limit = BLEND_COMMANDS
+    assert st["one_edge"] == {ball: True, limit: True}, st        # a box edge: two planes
+    assert st["two_edges"] == {ball: True, limit: False}, st      # edges of one solid; Max radius takes one
+    assert st["edges_of_two_solids"] == {ball: False, limit: False}, st
+    assert st["edge_and_face"] == {ball: False, limit: False}, st
+    assert st["edge_of_the_blend"][ball] is True, st               # the blended box is a solid again
+
+
+def test_edge_blend_task_panel(gui_run: dict) -> None:
+    """The live preview makes the blend when the panel opens (radius 1) and again after a pause when the radius
+    changes; radius 9 fails with the limit 8 (the box edge's narrower face) in the panel, the base is shown
+    instead of the failed blend, OK stays open; radius 2 closes it.  V = abc - (1 - pi/4) r^2 c."""
+    import math
+
+    p = (gui_run["result"] or {}).get("edge_panel")
+    assert p is not None, gui_run["context"]
+    assert p["found"] and p["open"]
+    first = p["preview_on_open"]
+    assert first is not None and first["radius"] == 1.0 and first["kinds"] == ["exact cylinder"]
+    assert abs(first["volume"] - (480 - (1 - math.pi / 4) * 6)) < 1e-9 and first["base_hidden"]
+    bad = p["bad_preview"]
+    assert bad["radius"] == 9.0 and "Invalid" in bad["state"], bad       # the timer ran the preview
+    assert abs(bad["limit"] - 8.0) < 1e-6 and bad["base_shown"]
+    assert "Failed" in bad["status"] and "largest feasible radius is 7.99999" in bad["status"], bad["status"]
+    assert p["bad_accept"] is False and p["open_after_bad"] and p["others_valid"]
+    assert p["good_accept"] is True and not p["open_after_good"] and len(p["created"]) == 1
+    f = p["feature"]
+    assert f["state"] == ["Up-to-date"] and f["radius"] == 2.0 and f["kinds"] == ["exact cylinder"] and f["valid"]
+    assert abs(f["volume"] - (480 - (1 - math.pi / 4) * 4 * 6)) < 1e-9
+    assert f["base_hidden"] and f["visible"] and f["children"] == [f["base"]]
+    assert Path(f["icon"]).name == "BlendSplineEdgeBlend.svg"
+    e = (gui_run["result"] or {})["edge_edit"]
+    assert e["found"] and e["shown_radius"] == "2" and e["preview"] is True
+    assert abs(e["preview_volume"] - (480 - (1 - math.pi / 4) * 2.25 * 6)) < 1e-9
+    assert e["reject"] is True and e["after"]["radius"] == 2.0 and not e["after"]["open"]
+    assert abs(e["after"]["volume"] - f["volume"]) < 1e-9 and e["after"]["state"] == ["Up-to-date"]

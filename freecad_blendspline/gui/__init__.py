@@ -4,6 +4,11 @@ Importing this package is cheap and needs neither FreeCAD nor OCC: it only names
 `register_commands()` (called by the workbench's `Initialize()` in InitGui.py) imports the command
 modules, one module per tool, each registering its command with `FreeCADGui.addCommand` at import.
 Geometry never lives here: a feature's `execute` calls the kernel and a backend, nothing else.
+
+Modules: `features` (ERBS curve/surface, Convert to NURBS), `blend` (rolling ball between two faces, Max
+radius, and the Rolling-ball command for either selection), `edge_blend` (rolling-ball blend of edges of a
+solid), `task_convert` (Convert panel), `deviation`, `about`; shared by them: `references` (sub-elements
+found again by geometry) and `base` (selection, command and task-panel bases).
 """
 
 import os

@@ -25,26 +25,27 @@ and the task panel.
   configurations (a property of the two surfaces and the side; None = no limit), with the blend's bounds
   for the conic one, and not known for the general (fitted) case.
 
-The faces are re-found by geometry signature (``features.resolve_reference``, one slot per face), so an
+The faces are re-found by geometry signature (``references.find_element``, one per face), so an
 upstream renumbering re-targets the links.  A failing recompute raises from ``execute`` (FreeCAD marks the
 feature Invalid, keeps the document and every other object); the reason is in ``Error`` and the Report
 view and names the largest feasible radius when the kernel knows it.
 
-Commands (registered only when the GUI is up): ``BlendSpline_RollingBall`` (exactly two faces selected;
-opens :class:`RollingBallTaskPanel`) and ``BlendSpline_MaxRadius`` (one edge between two quadric faces of
+Commands (registered only when the GUI is up): ``BlendSpline_RollingBall`` (exactly two faces selected:
+opens :class:`RollingBallTaskPanel`; or edges of one solid: opens the edge blend's panel,
+:class:`.edge_blend.EdgeBlendTaskPanel`) and ``BlendSpline_MaxRadius`` (one edge between two quadric faces of
 a solid, or two faces; prints :func:`max_feasible_radius` to the Report view and shows it in a box).
 """
 
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
 import FreeCAD
 
-from . import icon
-from .features import _Proxy, _add, _RO, _HIDDEN, _OUTPUT, ViewProviderBlendSpline, resolve_reference, feature_kind
+from .features import _Proxy, _add, _RO, _HIDDEN, _OUTPUT, ViewProviderBlendSpline, feature_kind
+from .base import Command, TaskPanel, recompute_failed, selected_subs, selection
+from .references import _resolving, find_element
 
 __all__ = ["BALL_SIDES", "make_rolling_ball", "face_links", "blend_inputs", "max_feasible_radius",
            "edge_faces", "RollingBallFeature", "ViewProviderRollingBall", "RollingBallTaskPanel",
@@ -66,37 +67,30 @@ def face_links(obj) -> list[tuple[Any, str]]:
     return out
 
 
-class _Slot:
-    """One face of a LinkSubList seen as a LinkSub property ``Face`` with its ``FaceSignature`` (a JSON
-    list of signatures on the feature), so that features.resolve_reference works on it unchanged."""
-
-    def __init__(self, obj, index: int):
-        object.__setattr__(self, "_obj", obj)
-        object.__setattr__(self, "_k", index)
-
-    def __getattr__(self, name):
-        obj, k = self._obj, self._k
-        if name == "Face":
-            base, sub = face_links(obj)[k]
-            return (base, [sub] if sub else [])
-        if name == "FaceSignature":
-            sigs = json.loads(obj.FacesSignature) if obj.FacesSignature else []
-            return json.dumps(sigs[k]) if k < len(sigs) and sigs[k] else ""
-        return getattr(obj, name)
-
-    def __setattr__(self, name, value):
-        obj, k = self._obj, self._k
-        if name == "Face":
-            links = face_links(obj)
-            links[k] = (value[0], value[1][0])
-            obj.Faces = [(b, s) for b, s in links]
-        elif name == "FaceSignature":
-            sigs = json.loads(obj.FacesSignature) if obj.FacesSignature else []
-            sigs += [None] * (k + 1 - len(sigs))
-            sigs[k] = json.loads(value) if value else None
-            obj.FacesSignature = json.dumps(sigs)
-        else:
-            setattr(obj, name, value)
+def _resolve_faces(obj) -> list:
+    """The faces obj.Faces means, each checked against its entry of FacesSignature (a JSON list) by
+    references.find_element; renumbered faces re-target the links (said in the Report view)."""
+    links = face_links(obj)
+    stored = json.loads(obj.FacesSignature) if obj.FacesSignature else []
+    stored += [None] * (len(links) - len(stored))
+    faces, names, sigs, notes = [], [], [], []
+    for (base, sub), sig in zip(links, stored):
+        if base is None:
+            from kernel.errors import BadInputError
+            raise BadInputError(f"{obj.Label}: a face link is empty")
+        face, new, now, note = find_element(base.Shape, "Face", sub or "Face1", sig, obj.Label, base.Label)
+        faces.append(face)
+        names.append(new)
+        sigs.append(now)
+        if note:
+            notes.append(note)
+    with _resolving(obj):
+        if names != [s for _, s in links]:
+            obj.Faces = [(b, n) for (b, _), n in zip(links, names)]
+        obj.FacesSignature = json.dumps(sigs)
+    for note in notes:
+        FreeCAD.Console.PrintMessage(note + "\n")
+    return faces
 
 
 # ----------------------------------------------------------------------------------- set-up
@@ -317,7 +311,7 @@ class RollingBallFeature(_Proxy):
         links = face_links(obj)
         if len(links) != 2:
             raise BadInputError(f"{obj.Label}: select exactly two faces (Faces names {len(links)})")
-        faces = [resolve_reference(_Slot(obj, k), "Face", "Face") for k in range(2)]
+        faces = _resolve_faces(obj)
         links = face_links(obj)
         labels = [f"{b.Label}.{s}" for b, s in links]
         inp = blend_inputs(faces, [b for b, _ in links], float(obj.Radius), obj.BallSide, labels)
@@ -390,56 +384,43 @@ def make_rolling_ball(face_links_, *, doc=None, **props):
 ACTIVE: "RollingBallTaskPanel | None" = None
 
 
-class RollingBallTaskPanel:
+class RollingBallTaskPanel(TaskPanel):
     """Panel for a new feature (``links`` = two (object, "FaceN")) or for editing ``feature``: Radius,
     Tolerance, Ball side; OK / Cancel.  A failed recompute shows the reason and the largest feasible radius
     in the panel and the Report view; the panel stays open and the document is as before (a created feature
     is removed, an edited one gets its previous values back)."""
 
+    TITLE = "Rolling-ball blend"
+    ICON = "BlendSplineRollingBall.svg"
+    FAILURE = "Rolling-ball blend failed"
+
     def __init__(self, links=None, feature=None):
-        global ACTIVE
         from PySide import QtGui
 
+        super().__init__()
         self.links, self.feature, self.created = links, feature, None
-        w = QtGui.QWidget()
-        w.setWindowTitle("Rolling-ball blend")
-        w.setWindowIcon(QtGui.QIcon(icon("BlendSplineRollingBall.svg")))
-        layout = QtGui.QFormLayout(w)
         if feature is not None:
             what = ", ".join(f"{b.Label}.{s}" for b, s in face_links(feature))
             radius, tol, side = feature.Radius, feature.Tolerance, feature.BallSide
         else:
             what = ", ".join(f"{b.Label}.{s}" for b, s in links)
             radius, tol, side = 1.0, 1e-6, "Auto"
-        layout.addRow("Faces:", QtGui.QLabel(what))
-        self.radius = QtGui.QLineEdit(f"{radius:g}")
-        layout.addRow("Radius:", self.radius)
-        self.tolerance = QtGui.QLineEdit(f"{tol:g}")
-        self.tolerance.setToolTip("Certified tolerance of a fitted blend (exact blends: bound 0)")
-        layout.addRow("Tolerance:", self.tolerance)
+        self.layout.addRow("Faces:", QtGui.QLabel(what))
+        self.radius = self.line("Radius:", f"{radius:g}")
+        self.tolerance = self.line("Tolerance:", f"{tol:g}",
+                                   "Certified tolerance of a fitted blend (exact blends: bound 0)")
         self.ball_side = QtGui.QComboBox()
         self.ball_side.addItems(BALL_SIDES)
         self.ball_side.setCurrentIndex(BALL_SIDES.index(side))
-        layout.addRow("Ball side:", self.ball_side)
-        self.status = QtGui.QLabel("")
-        self.status.setWordWrap(True)
-        layout.addRow(self.status)
-        self.form = w
-        ACTIVE = self
-
-    def getStandardButtons(self):
-        from PySide import QtGui
-        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
+        self.layout.addRow("Ball side:", self.ball_side)
+        self.add_status()
 
     def accept(self) -> bool:
         """Create/update and recompute; True (closed) on success, False (open, reason shown) on failure."""
-        try:
-            radius, tol = float(self.radius.text()), float(self.tolerance.text())
-        except ValueError:
-            return self._fail(f"Radius and Tolerance must be numbers, got {self.radius.text()!r}, "
-                              f"{self.tolerance.text()!r}")
-        if not (radius > 0 and tol > 0):
-            return self._fail(f"Radius and Tolerance must be > 0, got {radius:g}, {tol:g}")
+        values, bad = self.positive({"Radius": self.radius, "Tolerance": self.tolerance})
+        if bad:
+            return self.fail(bad)
+        radius, tol = values["Radius"], values["Tolerance"]
         side = BALL_SIDES[self.ball_side.currentIndex()]
         if self.feature is not None:
             obj = self.feature
@@ -448,62 +429,53 @@ class RollingBallTaskPanel:
         else:
             obj = make_rolling_ball(self.links, Radius=radius, Tolerance=tol, BallSide=side)
             self.created = obj
-        doc = obj.Document
-        doc.recompute()
-        if "Invalid" in obj.State:
-            reason = obj.Error or "recompute failed"
+        reason = recompute_failed(obj)
+        if reason is not None:
             if obj.MaxRadius > 0 and "largest feasible radius" not in reason:
                 reason += f"; the largest feasible radius is {obj.MaxRadius:.12g}"
+            doc = obj.Document
             if self.feature is not None:
                 obj.Radius, obj.Tolerance, obj.BallSide = old
-                doc.recompute()
             else:
                 doc.removeObject(obj.Name)
                 self.created = None
-                doc.recompute()
-            return self._fail(reason)
-        self.status.setText(f"{obj.Configuration}: {', '.join(obj.FaceKinds)}, "
-                            f"{'exact' if obj.Exact else f'bound {obj.CertificateBound:.3g}'}")
-        self._close()
+            doc.recompute()
+            return self.fail(reason)
+        self.show(f"{obj.Configuration}: {', '.join(obj.FaceKinds)}, "
+                  f"{'exact' if obj.Exact else f'bound {obj.CertificateBound:.3g}'}")
+        self.close(self.feature)
         return True
-
-    def reject(self) -> bool:
-        self._close()
-        return True
-
-    def _fail(self, reason: str) -> bool:
-        self.status.setText(f"<span style='color:#c00'>Failed: {reason}</span>")
-        FreeCAD.Console.PrintError(f"Rolling-ball blend failed: {reason}\n")
-        return False
-
-    def _close(self) -> None:
-        global ACTIVE
-        import FreeCADGui
-
-        ACTIVE = None
-        FreeCADGui.Control.closeDialog()
-        if self.feature is not None and self.feature.ViewObject is not None:
-            FreeCADGui.ActiveDocument.resetEdit()
 
 
 # ----------------------------------------------------------------------------------- commands
 
 
-def _selection() -> list[tuple[Any, str]]:
-    import FreeCADGui
-    return [(s.Object, n) for s in FreeCADGui.Selection.getSelectionEx() for n in (s.SubElementNames or [""])]
-
-
 def _two_faces():
-    sel = _selection()
+    sel = selected_subs()
     if len(sel) == 2 and all(n.startswith("Face") for _, n in sel):
         return sel
     return None
 
 
+def solid_edges():
+    """(object, ["EdgeN", ...]) when only edges of one object whose shape is one solid are selected, else
+    None."""
+    sel = selection()
+    if len(sel) != 1 or not sel[0][1] or not all(n.startswith("Edge") for n in sel[0][1]):
+        return None
+    obj, names = sel[0]
+    shape = getattr(obj, "Shape", None)
+    try:
+        if shape is None or len(shape.Solids) != 1:
+            return None
+    except Exception:  # noqa: BLE001 - not a Part shape: simply not active
+        return None
+    return obj, list(dict.fromkeys(names))
+
+
 def _quadric_edge():
     """(object, "EdgeN") when exactly one edge is selected and its two faces are quadrics, else None."""
-    sel = _selection()
+    sel = selected_subs()
     if len(sel) != 1 or not sel[0][1].startswith("Edge"):
         return None
     obj, sub = sel[0]
@@ -516,25 +488,38 @@ def _quadric_edge():
     return None
 
 
-class RollingBallCommand:
-    def GetResources(self):
-        return {"Pixmap": icon("BlendSplineRollingBall.svg"), "MenuText": "Rolling-ball blend",
-                "ToolTip": "Rolling-ball blend between the two selected quadric faces (exact torus/cylinder "
-                           "where possible, else certified)"}
+class RollingBallCommand(Command):
+    """Rolling-ball blend of the selected edges of one solid (:mod:`.edge_blend`) or between two selected
+    faces (:class:`RollingBallFeature`); opens the matching task panel."""
+
+    PIXMAP = "BlendSplineRollingBall.svg"
+    MENU = "Rolling-ball blend"
+    TIP = ("Rolling-ball blend of the selected edges of a solid (the result replaces the solid), or between two "
+           "selected quadric faces; exact cylinders, tori and corner spheres where possible")
 
     def IsActive(self):
-        return FreeCAD.ActiveDocument is not None and _two_faces() is not None
+        return FreeCAD.ActiveDocument is not None and (_two_faces() is not None or solid_edges() is not None)
 
     def Activated(self):
         import FreeCADGui
-        FreeCADGui.Control.showDialog(RollingBallTaskPanel(links=_two_faces()))
+
+        faces = _two_faces()
+        if faces is not None:
+            FreeCADGui.Control.showDialog(RollingBallTaskPanel(links=faces))
+            return
+        from .edge_blend import EdgeBlendTaskPanel
+
+        base, edges = solid_edges()
+        panel = EdgeBlendTaskPanel(base=base, edges=edges)
+        FreeCADGui.Control.showDialog(panel)
+        panel.schedule_preview()
 
 
-class MaxRadiusCommand:
-    def GetResources(self):
-        return {"Pixmap": icon("BlendSplineMaxRadius.svg"), "MenuText": "Max radius",
-                "ToolTip": "Largest feasible rolling-ball radius for the selected edge (between two quadric "
-                           "faces) or the two selected faces"}
+class MaxRadiusCommand(Command):
+    PIXMAP = "BlendSplineMaxRadius.svg"
+    MENU = "Max radius"
+    TIP = ("Largest feasible rolling-ball radius for the selected edge (between two quadric faces) or the two "
+           "selected faces")
 
     def IsActive(self):
         return FreeCAD.ActiveDocument is not None and (_two_faces() is not None or _quadric_edge() is not None)

@@ -7,8 +7,8 @@ Each command's ``IsActive`` follows the selection (:func:`selection`):
 * ``BlendSpline_ConvertToNurbs``: one ERBS feature, or exactly one face;
 * ``BlendSpline_DeviationCheck``: one Convert-to-NURBS feature made from an ERBS feature.
 
-The ERBS commands create the feature with its default properties (edit them in the property view); Convert
-to NURBS opens its task panel (:mod:`.task_convert`).
+The ERBS commands open their task panel (:mod:`.task_erbs`: knots, local degree, B-function, tolerance,
+live preview; explicit knot lists in the property view); Convert to NURBS opens its own (:mod:`.task_convert`).
 """
 
 from __future__ import annotations
@@ -16,14 +16,9 @@ from __future__ import annotations
 import FreeCAD
 import FreeCADGui
 
-from . import icon
+from .base import Command as _Command, selection
 
 __all__ = ["selection", "COMMANDS"]
-
-
-def selection() -> list[tuple[object, list[str]]]:
-    """The selection as [(object, [sub-element names])], in the active document."""
-    return [(s.Object, list(s.SubElementNames)) for s in FreeCADGui.Selection.getSelectionEx()]
 
 
 def _one_sub(kind: str):
@@ -45,19 +40,13 @@ def _one_erbs_feature():
     return None
 
 
-def _recompute(obj) -> None:
-    obj.Document.recompute()
-    if "Invalid" in obj.State:
-        FreeCAD.Console.PrintError(f"{obj.Label}: {obj.Error}\n")
+def _open_erbs_panel(kind: str, source) -> None:
+    """The ERBS task panel for a new feature of ``source``; its preview follows once the panel is shown."""
+    from .task_erbs import ErbsTaskPanel
 
-
-class _Command:
-    PIXMAP = ""
-    MENU = ""
-    TIP = ""
-
-    def GetResources(self):
-        return {"Pixmap": icon(self.PIXMAP), "MenuText": self.MENU, "ToolTip": self.TIP}
+    panel = ErbsTaskPanel(kind=kind, source=source)
+    FreeCADGui.Control.showDialog(panel)
+    panel.schedule_preview()
 
 
 class ErbsCurveCommand(_Command):
@@ -69,15 +58,7 @@ class ErbsCurveCommand(_Command):
         return FreeCAD.ActiveDocument is not None and _one_sub("Edge") is not None
 
     def Activated(self):
-        from .features import make_erbs_curve
-
-        obj, sub = _one_sub("Edge")
-        doc = obj.Document
-        doc.openTransaction("ERBS curve")
-        feat = make_erbs_curve((obj, sub), doc=doc)
-        doc.commitTransaction()
-        _recompute(feat)
-        return feat
+        _open_erbs_panel("ErbsCurve", _one_sub("Edge"))
 
 
 class ErbsSurfaceCommand(_Command):
@@ -89,15 +70,7 @@ class ErbsSurfaceCommand(_Command):
         return FreeCAD.ActiveDocument is not None and _one_sub("Face") is not None
 
     def Activated(self):
-        from .features import make_erbs_surface
-
-        obj, sub = _one_sub("Face")
-        doc = obj.Document
-        doc.openTransaction("ERBS surface")
-        feat = make_erbs_surface((obj, sub), doc=doc)
-        doc.commitTransaction()
-        _recompute(feat)
-        return feat
+        _open_erbs_panel("ErbsSurface", _one_sub("Face"))
 
 
 class ConvertToNurbsCommand(_Command):

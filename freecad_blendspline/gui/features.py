@@ -18,7 +18,7 @@ saved ``.FCStd`` reopens and recomputes without the proxies carrying state (``__
 the type, for FreeCAD 0.20's pickling of proxies).
 
 Sub-element references (an edge or face of an upstream shape) keep a *geometry signature* (type, element
-count, a few points, length/area; :func:`signature`) in a hidden property.  On every recompute
+count, a few points, length/area; :func:`.references.signature`) in a hidden property.  On every recompute
 :func:`resolve_reference` checks that the named element still is the chosen one; if the upstream shape was
 renumbered it finds the element with the same signature and re-targets the link (saying so in the Report
 view); if the shape kept its topology (same element count, same type at that name) the element is taken as
@@ -37,12 +37,12 @@ Heavy imports (numpy, the kernel) are done inside the functions, so importing th
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
 import FreeCAD
 
 from . import icon
+from .references import SIGNATURE_RTOL, resolve_reference, signature, signatures_match  # noqa: F401
 
 __all__ = [
     "make_erbs_curve", "make_erbs_surface", "make_convert_to_nurbs", "is_erbs_feature", "feature_kind",
@@ -55,9 +55,6 @@ BFUNCTION_KINDS = ["ERB", "Beta", "Rational"]
 
 # FreeCAD property attributes (App::PropertyType): read-only in the editor, hidden, output (no touch)
 _RO, _HIDDEN, _OUTPUT = 1, 4, 8
-
-#: a signature matches when every sample point is this close (relative to the element's size + 1)
-SIGNATURE_RTOL = 1e-7
 
 
 # ----------------------------------------------------------------------------------- properties
@@ -124,114 +121,7 @@ def bfunction_of(obj):
 
 
 # ----------------------------------------------------------------------------------- references
-
-
-def _elements(shape, kind: str) -> list:
-    return list(shape.Edges if kind == "Edge" else shape.Faces)
-
-
-def signature(element, kind: str, count: int) -> dict:
-    """Geometry signature of an edge or face: type, the element count of its shape, a size and a few
-    points (edges: 5 points at parameter fractions 0, 1/4, ..., 1; faces: a 3 x 3 grid of the parameter
-    range), all in global coordinates."""
-    if kind == "Edge":
-        a, b = element.ParameterRange
-        pts = [element.valueAt(a + (b - a) * s) for s in (0.0, 0.25, 0.5, 0.75, 1.0)]
-        typ, size = type(element.Curve).__name__, element.Length
-    else:
-        u0, u1, v0, v1 = element.ParameterRange
-        pts = [element.valueAt(u0 + (u1 - u0) * s, v0 + (v1 - v0) * t)
-               for s in (0.0, 0.5, 1.0) for t in (0.0, 0.5, 1.0)]
-        typ, size = type(element.Surface).__name__, element.Area
-    return {"kind": kind, "type": typ, "count": int(count), "size": float(size),
-            "points": [[float(p.x), float(p.y), float(p.z)] for p in pts]}
-
-
-def signatures_match(a: dict, b: dict) -> bool:
-    """Same kind and type, same size, and the two point sets coincide (each point of one is near a point
-    of the other, so a reversed parametrisation still matches), within SIGNATURE_RTOL x (size + 1)."""
-    if a["kind"] != b["kind"] or a["type"] != b["type"]:
-        return False
-    scale = 1.0 + max(abs(a["size"]), abs(b["size"]))
-    if a["kind"] == "Edge":
-        scale += math.dist(a["points"][0], a["points"][2])
-    tol = SIGNATURE_RTOL * scale
-    if abs(a["size"] - b["size"]) > tol * max(1.0, abs(a["size"])):
-        return False
-
-    def covered(p, q):
-        return all(min(math.dist(x, y) for y in q) <= tol for x in p)
-    return covered(a["points"], b["points"]) and covered(b["points"], a["points"])
-
-
-def _describe(sig: dict) -> str:
-    p = sig["points"][0]
-    size = "length" if sig["kind"] == "Edge" else "area"
-    return f"a {sig['type']} {sig['kind'].lower()} of {size} {sig['size']:.6g} through ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
-
-
-def resolve_reference(obj, link_prop: str, kind: str):
-    """The edge/face that obj's LinkSub ``link_prop`` means, checked against its stored signature (see the
-    module docstring).  Returns the element; raises BadInputError when it cannot be found."""
-    from kernel.errors import BadInputError
-
-    link = getattr(obj, link_prop)
-    if link is None or link[0] is None:
-        raise BadInputError(f"{obj.Label}: no {kind.lower()} selected ({link_prop} is empty)")
-    base, subs = link[0], [s for s in link[1] if s]
-    shape = base.Shape
-    elements = _elements(shape, kind)
-    if not subs:
-        if len(elements) != 1:
-            raise BadInputError(f"{obj.Label}: {link_prop} names {base.Label} but not which of its "
-                                f"{len(elements)} {kind.lower()}s")
-        subs = [f"{kind}1"]
-    name = subs[0]
-    if not name.startswith(kind) or not name[len(kind):].isdigit():
-        raise BadInputError(f"{obj.Label}: {link_prop} must name a {kind.lower()}, got {name!r}")
-    index = int(name[len(kind):]) - 1
-    named = elements[index] if 0 <= index < len(elements) else None
-    sig_prop = link_prop + "Signature"
-    stored = json.loads(getattr(obj, sig_prop)) if getattr(obj, sig_prop) else None
-
-    def store(sig):
-        obj.Proxy._resolving = True
-        try:
-            setattr(obj, sig_prop, json.dumps(sig))
-        finally:
-            obj.Proxy._resolving = False
-
-    if stored is None:
-        if named is None:
-            raise BadInputError(f"{obj.Label}: {base.Label} has no {name} (it has {len(elements)} {kind.lower()}s)")
-        store(signature(named, kind, len(elements)))
-        return named
-    if named is not None and signatures_match(stored, signature(named, kind, len(elements))):
-        return named
-    found = [i for i, e in enumerate(elements) if signatures_match(stored, signature(e, kind, len(elements)))]
-    if len(found) == 1:
-        new = f"{kind}{found[0] + 1}"
-        FreeCAD.Console.PrintMessage(f"{obj.Label}: {base.Label} was renumbered; the chosen {kind.lower()} "
-                                     f"({_describe(stored)}) is now {new} (was {name})\n")
-        obj.Proxy._resolving = True
-        try:
-            setattr(obj, link_prop, (base, [new]))
-        finally:
-            obj.Proxy._resolving = False
-        store(signature(elements[found[0]], kind, len(elements)))
-        return elements[found[0]]
-    if len(found) > 1:
-        raise BadInputError(f"{obj.Label}: the chosen {kind.lower()} ({_describe(stored)}) is no longer {name} "
-                            f"of {base.Label}, and {len(found)} of its {kind.lower()}s match it; select it again")
-    if named is not None and len(elements) == stored["count"]:
-        now = signature(named, kind, len(elements))
-        if now["type"] == stored["type"]:  # same topology, element edited in place (e.g. a new radius)
-            store(now)
-            return named
-    raise BadInputError(
-        f"{obj.Label}: the chosen {kind.lower()} ({_describe(stored)}, {name} of {base.Label}) cannot be "
-        f"found: {base.Label} now has {len(elements)} {kind.lower()}s (had {stored['count']}) and none matches; "
-        f"select the {kind.lower()} again")
+# signature / signatures_match / resolve_reference live in .references (shared with the blend features)
 
 
 # ----------------------------------------------------------------------------------- ERBS builders
@@ -645,7 +535,8 @@ def is_erbs_feature(obj) -> bool:
 
 
 class ViewProviderBlendSpline:
-    """View provider: the feature's icon; an ERBS or converted feature hides nothing (its inputs stay)."""
+    """View provider: the feature's icon; an ERBS or converted feature hides nothing (its inputs stay);
+    double-click opens the feature's task panel."""
 
     ICONS = {"ErbsCurve": "BlendSplineErbsCurve.svg", "ErbsSurface": "BlendSplineErbsSurface.svg",
              "ConvertToNurbs": "BlendSplineConvertToNurbs.svg"}
@@ -665,11 +556,17 @@ class ViewProviderBlendSpline:
         return []
 
     def setEdit(self, vobj, mode=0):
-        if mode != 0 or feature_kind(vobj.Object) != "ConvertToNurbs":
+        kind = feature_kind(vobj.Object)
+        if mode != 0 or kind not in ("ConvertToNurbs", "ErbsCurve", "ErbsSurface"):
             return False
-        from .task_convert import ConvertTaskPanel
         import FreeCADGui
-        FreeCADGui.Control.showDialog(ConvertTaskPanel(feature=vobj.Object))
+        if kind == "ConvertToNurbs":
+            from .task_convert import ConvertTaskPanel
+            panel = ConvertTaskPanel(feature=vobj.Object)
+        else:
+            from .task_erbs import ErbsTaskPanel
+            panel = ErbsTaskPanel(feature=vobj.Object)
+        FreeCADGui.Control.showDialog(panel)
         return True
 
     def unsetEdit(self, vobj, mode=0):

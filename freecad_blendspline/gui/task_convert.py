@@ -10,10 +10,8 @@ edited one gets its previous Tolerance and MaxDegree back (and is recomputed wit
 from __future__ import annotations
 
 import FreeCAD
-import FreeCADGui
-from PySide import QtGui
 
-from . import icon
+from .base import TaskPanel, recompute_failed
 
 __all__ = ["ConvertTaskPanel", "ACTIVE"]
 
@@ -21,18 +19,20 @@ __all__ = ["ConvertTaskPanel", "ACTIVE"]
 ACTIVE: "ConvertTaskPanel | None" = None
 
 
-class ConvertTaskPanel:
+class ConvertTaskPanel(TaskPanel):
     """Panel for a new feature (``source`` = (ERBS feature, None) or (object, "FaceN")) or for editing an
     existing ConvertToNurbs ``feature``."""
 
+    TITLE = "Convert to NURBS"
+    ICON = "BlendSplineConvertToNurbs.svg"
+    FAILURE = "Convert to NURBS failed"
+
     def __init__(self, source=None, feature=None):
-        global ACTIVE
+        from PySide import QtGui
+
+        super().__init__()
         self.source, self.feature = source, feature
         self.created = None
-        w = QtGui.QWidget()
-        w.setWindowTitle("Convert to NURBS")
-        w.setWindowIcon(QtGui.QIcon(icon("BlendSplineConvertToNurbs.svg")))
-        layout = QtGui.QFormLayout(w)
         if feature is not None:
             what = feature.Source[0].Label if feature.Source else "?"
             tol, maxd = feature.Tolerance, feature.MaxDegree
@@ -42,33 +42,21 @@ class ConvertTaskPanel:
             tol = obj.Tolerance if sub is None and "Tolerance" in obj.PropertiesList else 1e-6
             maxd = 11
         self.source_label = QtGui.QLabel(what)
-        layout.addRow("Source:", self.source_label)
-        self.tolerance = QtGui.QLineEdit(f"{tol:g}")
-        self.tolerance.setToolTip("Certified tolerance: the proven bound and the measured deviation stay below it")
-        layout.addRow("Tolerance:", self.tolerance)
+        self.layout.addRow("Source:", self.source_label)
+        self.tolerance = self.line("Tolerance:", f"{tol:g}",
+                                   "Certified tolerance: the proven bound and the measured deviation stay below it")
         self.max_degree = QtGui.QSpinBox()
         self.max_degree.setRange(1, 25)
         self.max_degree.setValue(int(maxd))
-        layout.addRow("Max degree:", self.max_degree)
-        self.status = QtGui.QLabel("")
-        self.status.setWordWrap(True)
-        layout.addRow(self.status)
-        self.form = w
-        ACTIVE = self
-
-    # -- TaskPanel protocol
-    def getStandardButtons(self):
-        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
+        self.layout.addRow("Max degree:", self.max_degree)
+        self.add_status()
 
     def accept(self) -> bool:
         """Create/update and recompute; True (panel closed) on success, False (panel open) on failure."""
-        try:
-            tol = float(self.tolerance.text())
-        except ValueError:
-            return self._fail(f"Tolerance must be a number, got {self.tolerance.text()!r}")
-        if not tol > 0:
-            return self._fail(f"Tolerance must be > 0, got {tol:g}")
-        maxd = int(self.max_degree.value())
+        values, bad = self.positive({"Tolerance": self.tolerance})
+        if bad:
+            return self.fail(bad)
+        tol, maxd = values["Tolerance"], int(self.max_degree.value())
         if self.feature is not None:
             obj = self.feature
             old = (obj.Tolerance, obj.MaxDegree)
@@ -79,39 +67,20 @@ class ConvertTaskPanel:
             src, sub = self.source
             obj = make_convert_to_nurbs(src, sub, Tolerance=tol, MaxDegree=maxd)
             self.created = obj
-        doc = obj.Document
-        doc.recompute()
-        if "Invalid" in obj.State:
-            reason = obj.Error or "recompute failed"
+        reason = recompute_failed(obj)
+        if reason is not None:
+            doc = obj.Document
             if self.feature is not None:
                 obj.Tolerance, obj.MaxDegree = old
-                doc.recompute()
             else:
                 doc.removeObject(obj.Name)
                 self.created = None
-                doc.recompute()
-            return self._fail(reason)
-        self.status.setText(f"bound {obj.CertificateBound:.3g}, measured {obj.CertificateMeasured:.3g}")
-        self._close()
+            doc.recompute()
+            return self.fail(reason)
+        self.show(f"bound {obj.CertificateBound:.3g}, measured {obj.CertificateMeasured:.3g}")
+        self.close(self.feature)
         if self.feature is None and FreeCAD.GuiUp:
             src = self.source[0]
             if src.ViewObject is not None:
                 src.ViewObject.Visibility = False
         return True
-
-    def reject(self) -> bool:
-        self._close()
-        return True
-
-    # -- helpers
-    def _fail(self, reason: str) -> bool:
-        self.status.setText(f"<span style='color:#c00'>Failed: {reason}</span>")
-        FreeCAD.Console.PrintError(f"Convert to NURBS failed: {reason}\n")
-        return False
-
-    def _close(self) -> None:
-        global ACTIVE
-        ACTIVE = None
-        FreeCADGui.Control.closeDialog()
-        if self.feature is not None and self.feature.ViewObject is not None:
-            FreeCADGui.ActiveDocument.resetEdit()
