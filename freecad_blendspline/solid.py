@@ -12,7 +12,8 @@ the same kind; the input is never modified.  For each edge:
 3. the blend comes from :func:`kernel.rolling_ball.rolling_ball_blend` (bounds: the solid's box
    enlarged, near: the edge midpoint);
 4. topology: the blend face is the exact analytic surface (cylinder, torus; a sphere octant at a
-   corner) over the kernel's parameter range; each adjacent face is split along the exact contact
+   corner) over the kernel's parameter range, or its exact rational NURBS where it meets a
+   rational corner patch (see below); each adjacent face is split along the exact contact
    curve and the piece without the edge is kept; at the ends of an open edge the end face is split
    along the blend's end arc (convex edge: the piece without the vertex is kept) or merged with the
    fillet's end section (concave edge: arc and two segments to the vertex); the faces are sewn and
@@ -23,8 +24,21 @@ the same kind; the input is never modified.  For each edge:
 5. checks (raised, never returned as a success): ``BRepCheck_Analyzer`` valid, one solid, no free
    edges, edge tolerances at most ``EDGE_TOLERANCE``.
 
+Corners of unequal radii (:func:`_kernel_corner`) come from :func:`kernel.corner.corner_blend` on
+the three planes: each edge blend ends where the kernel's trimmed edge blend ends; the corner
+faces are added; the planes are split along the corner faces' own edges on them (the kernel's
+boundaries say which side lies on which plane).  The torus corner keeps OCC cylinders and an OCC
+torus.  A spherical corner's transitions are rational patches whose end sections are rational
+arcs; an OCC cylinder or sphere runs the same circles by angle, no pcurve maps one onto the other
+exactly, and sewing them gave edge tolerances growing with the model (3e-7 at radius 3, 3e-6 at
+radius 30).  So there the blends, the vertex ball's octant and everything joined to them through
+corners are exact rational NURBS (:meth:`to_nurbs`), each circle the symmetric rational arc, the
+transitions reparametrised to the same arcs (:func:`_symmetric_v`): edges stay at 1e-7.  Before
+building, the corners at the two ends of an edge must not reach past each other along it
+(:func:`_check_reach`, RadiusTooLargeError with the largest radius that fits).
+
 Supported now (exact faces only; every face of the result is a plane, cylinder, cone, sphere or
-torus of OCC):
+torus of OCC, or an exact rational NURBS patch at corners of unequal radii):
 
 * straight edges between two planes: exact cylinder fillets, convex or concave; each end is
   - a planar face across the edge (an end cap: cut by the fillet's end arc at a convex edge, grown
@@ -34,33 +48,42 @@ torus of OCC):
     plane, meeting in their common ellipse; the four edges around a box face), or
   - a vertex where three such edges of equal radius meet on three mutually perpendicular planes
     (the corner ball's octant, an exact sphere face; the ball centre from
-    :func:`kernel.corner.corner_point`): three edges at a box corner, all twelve box edges
-  (tested: convex edges, caps, mitres and corners; concave edges with grown caps and a concave
-  inner corner; untested: a plane and a parallel cylinder, concave mitres);
+    :func:`kernel.corner.corner_point`): three edges at a box corner, all twelve box edges, or
+  - a vertex where three such edges of unequal radii meet on three mutually perpendicular planes
+    (convex or concave): two equal radii r and a larger third r3, the exact torus corner (an OCC
+    torus; a rational patch for a spindle torus, r3 < 2 r); otherwise the spherical corner (vertex
+    ball of the median radius, exact rational transitions); with ``setback=`` every such corner,
+    equal radii too, is a spherical corner whose blends end that far beyond the vertex ball
+  (tested: convex edges, caps, mitres and corners, unequal radii at one corner in every
+  arrangement and on all twelve box edges with radii by direction and mixed; concave edges with
+  grown caps and concave inner corners, equal and unequal; untested: a plane and a parallel
+  cylinder, concave mitres);
 * closed circular edges between coaxial surfaces of revolution (plane and cylinder, plane and
   cone, sphere and cylinder, ...): exact torus fillets, convex (a hole's rim) and concave (a boss's
   foot);
 * several such edges at once.
 
 Not yet (UnsupportedError naming the edge; ``fallback="occ"`` hands the edges to OCC): a face
-both cut and grown (convex and concave blends ending on it), corners and mitres with unequal
-radii, corners of non-perpendicular planes, end faces not across the edge, vertices of more than
-three faces, open edges with torus blends, fitted (non-exact) blends, tangent chains, variable
-radius.
+both cut and grown (convex and concave blends ending on it), mitres with unequal radii, a mitre on
+a blend that is rational because of a spherical corner at its other end, corners of
+non-perpendicular planes, corners of torus blends (curved faces), end faces not across the edge,
+vertices of more than three faces, open edges with torus blends, fitted (non-exact) blends,
+tangent chains, variable radius.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
 
-from kernel.corner import corner_point
+from kernel.corner import corner_blend, corner_point
 from kernel.errors import (BadInputError, BlendSplineError, NoContactError, RadiusTooLargeError,
                            UnsupportedError)
-from kernel.nurbs import NurbsCurve
+from kernel.nurbs import NurbsCurve, NurbsSurface
 from kernel.quadrics import Cylinder, Frame, Plane, Sphere, Torus
 from kernel.rolling_ball import BlendFace, rolling_ball_blend
 
@@ -361,14 +384,10 @@ def _in(bk: Any, face: Any, faces: Sequence[Any]) -> bool:
     return any(bk.is_same(face, g) for g in faces)
 
 
-def _corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float) -> tuple:
-    """The sphere corner where three cylinder blends of equal radius meet at a vertex of three
-    mutually perpendicular planes: (ball centre, radius, sphere face, the three planes)."""
+def _corner_planes(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray) -> tuple[list, list, list]:
+    """The three input faces at a vertex of three cylinder blends, their planes and ball sides, in
+    the order met (the first plan's two faces, then the third)."""
     names = ", ".join(p.name for p in plans)
-    radii = [p.radius for p in plans]
-    if max(radii) - min(radii) > 1e-12 * max(radii):
-        raise UnsupportedError(f"{names} meet at {_fmt(vertex)} with unequal radii: only equal radii "
-                               "(sphere corners) are handled so far")
     planes, sides, faces = [], [], []
     for p in plans:
         if p.kind != "exact cylinder":
@@ -380,22 +399,246 @@ def _corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float) -
                 sides.append(sd)
     if len(faces) != 3 or not all(isinstance(q, Plane) for q in planes):
         raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: the corner is not one of three planes")
-    r = radii[0]
-    c = corner_point(planes, sides, r)
-    dirs = []
-    for q in planes:
-        foot, _ = q.closest_point(c)
-        dirs.append((np.asarray(foot, dtype=float) - c) / r)
-    if max(abs(float(dirs[i] @ dirs[j])) for i, j in ((0, 1), (1, 2), (0, 2))) > 1e-12:
-        raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: only corners of mutually perpendicular "
-                               "planes are handled so far")
-    x, y, z = dirs
+    return faces, planes, sides
+
+
+def _octant(c: np.ndarray, r: float, feet: Sequence[np.ndarray]) -> Sphere | None:
+    """The sphere (centre c, radius r) framed so that u, v in [0, pi/2] is the octant whose corners
+    are the three contact points ``feet``, or None when their directions are not orthogonal."""
+    x, y, z = ((np.asarray(f, dtype=float) - c) / r for f in feet)
+    if max(abs(float(x @ y)), abs(float(y @ z)), abs(float(x @ z))) > 1e-12:
+        return None
     if float(np.cross(x, y) @ z) < 0:
         x, y = y, x
-    # the octant of the corner ball facing the vertex: u, v in [0, pi/2] about the frame (x, y, z)
-    sphere = Sphere.from_frame(Frame.from_axes(c, x, y, z), r)
-    face = bk.face_on_range(bk.quadric_to_native(sphere), 0.0, 0.5 * math.pi, 0.0, 0.5 * math.pi)
-    return c, r, face, planes
+    return Sphere.from_frame(Frame.from_axes(c, x, y, z), r)
+
+
+def _corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float) -> tuple:
+    """The sphere corner where three cylinder blends of equal radius meet at a vertex of three
+    mutually perpendicular planes: (ball centre, radius, the octant's Sphere, the three planes)."""
+    names = ", ".join(p.name for p in plans)
+    _, planes, sides = _corner_planes(bk, plans, vertex)
+    r = plans[0].radius
+    c = corner_point(planes, sides, r)
+    sphere = _octant(c, r, [np.asarray(q.closest_point(c)[0], dtype=float) for q in planes])
+    if sphere is None:
+        raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: only corners of mutually perpendicular "
+                               "planes are handled so far")
+    return c, r, sphere, planes
+
+
+@dataclass
+class _VertexCorner:
+    """A corner at a vertex of three blended edges (``plans``, the group's order): per edge a point
+    of its spine where its blend ends (``cuts``) and how far the corner reaches along the edge from
+    the vertex (``reach``); ``sphere`` the octant of an equal-radius corner, or ``blend`` the kernel's
+    CornerBlend on the three input faces ``faces`` (its quadric order)."""
+
+    plans: list
+    vertex: np.ndarray
+    cuts: list
+    reach: list
+    sphere: Any = None
+    blend: Any = None
+    faces: list = field(default_factory=list)
+
+    @property
+    def rational(self) -> bool:
+        """A corner with a face that is only a rational patch (the transitions of a spherical corner,
+        the torus corner of a spindle torus, major radius r3 - r < r): it and its edges' blends are
+        built as rational NURBS (see :func:`_rational_plans`)."""
+        return self.blend is not None and (self.blend.method == "spherical" or any(
+            f.analytic is None for f in self.blend.corner_faces))
+
+
+def _vertex_corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float,
+                   setback: float | None) -> _VertexCorner:
+    """The corner where three cylinder blends meet at a vertex of three planes: the exact sphere
+    octant of :func:`_corner` for equal radii (no setback), else :func:`_kernel_corner`."""
+    radii = [p.radius for p in plans]
+    if setback is None and max(radii) - min(radii) <= 1e-12 * max(radii):
+        c, r, sphere, _ = _corner(bk, plans, vertex, scale)
+        return _VertexCorner(list(plans), vertex, [c] * 3, [r] * 3, sphere=sphere)
+    return _kernel_corner(bk, plans, vertex, scale, setback)
+
+
+def _kernel_corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float,
+                   setback: float | None) -> _VertexCorner:
+    """A corner of three cylinder blends with unequal radii (or a setback) at a vertex of three
+    planes, from :func:`kernel.corner.corner_blend`: the torus corner for two equal radii on edges
+    whose shared face is perpendicular to the other two, else the spherical corner (vertex ball and
+    transitions).  Each plan's blend ends where the kernel's trimmed edge blend ends (the end section
+    of an exact cylinder on its cut side).  ``reach``: the largest distance along each edge from the
+    vertex of the corner faces' points and of the cut."""
+    names = ", ".join(p.name for p in plans)
+    faces, planes, sides = _corner_planes(bk, plans, vertex)
+    normals = [q.frame.z_dir for q in planes]
+    if max(abs(float(normals[i] @ normals[j])) for i, j in ((0, 1), (1, 2), (0, 2))) > 1e-12:
+        what = "a setback" if setback is not None else "unequal radii"
+        raise UnsupportedError(f"{names} meet at {_fmt(vertex)} with {what}: only corners of mutually "
+                               "perpendicular planes are handled so far")
+    # kernel edge k lies between planes k and k + 1 (mod 3)
+    order = []
+    for p in plans:
+        i, j = sorted(next(m for m, f in enumerate(faces) if bk.is_same(f, g)) for g in p.faces)
+        order.append({(0, 1): 0, (1, 2): 1, (0, 2): 2}[(i, j)])
+    radii = [0.0] * 3
+    for p, k in zip(plans, order):
+        radii[k] = p.radius
+    try:
+        cb = corner_blend(planes, radii, sides, setback=setback)
+    except BlendSplineError as exc:
+        # the kernel numbers the corner's edges 0, 1, 2: name them as the solid does
+        local = {k: p.name for p, k in zip(plans, order)}
+        why = re.sub(r"\bedge ([0-2])\b", lambda m: local[int(m.group(1))], str(exc))
+        raise type(exc)(f"{names} meet at {_fmt(vertex)}: {why}", limit=exc.limit) from None
+    pts = []
+    for f in cb.corner_faces:
+        (a, b), (c, d) = f.surface.domain
+        uu, vv = np.meshgrid(np.linspace(a, b, 17), np.linspace(c, d, 17), indexing="ij")
+        pts.append(f.surface.evaluate(uu, vv).reshape(-1, 3))
+    corner_pts = np.concatenate(pts)
+    cuts, reach = [], []
+    for p, k in zip(plans, order):
+        ef = cb.edge_faces[k]
+        side = next(b.side for b in cb.boundaries if b.face == k and b.target[0] == "face")
+        cyl = ef.analytic
+        (_, _), (v0, v1) = ef.analytic_range
+        cut = cyl.frame.origin + (v0 if side == "v0" else v1) * cyl.frame.z_dir
+        cuts.append(cut)
+        e = p.info["mid"] - vertex
+        e = e / np.linalg.norm(e)
+        reach.append(max(float(np.max((corner_pts - vertex) @ e)), float((cut - vertex) @ e)))
+    return _VertexCorner(list(plans), vertex, cuts, reach, blend=cb, faces=faces)
+
+
+def _rational_plans(corners: Sequence[_VertexCorner]) -> set:
+    """Indices of the plans whose blends are built as exact rational NURBS, not as OCC cylinders.
+
+    A transition's sides on its edge blend and on the vertex ball are rational quadratic arcs; an
+    OCC cylinder or sphere runs its circles by angle, and no pcurve maps one parametrisation onto the
+    other exactly, so sewing them left edge tolerances growing with the model (3e-7 at radius 3,
+    3e-6 at radius 30).  Rational faces on both sides, every circle the symmetric rational arc of
+    :func:`kernel.quadrics.circle_arc_nurbs`, share parametrisations (up to a linear change), and the
+    edges stay at the faces' tolerance.  So the blends at a spherical corner (or a spindle torus)
+    are rational, and so is everything joined to them through corners (a corner's faces are rational
+    when one of its blends is)."""
+    rational: set = set()
+    for vc in corners:
+        if vc.rational:
+            rational.update(p.index for p in vc.plans)
+    grown = True
+    while grown:
+        grown = False
+        for vc in corners:
+            ids = {p.index for p in vc.plans}
+            if ids & rational and not ids <= rational:
+                rational |= ids
+                grown = True
+    return rational
+
+
+def _rational_blend_face(bk: Any, p: _Plan, u_range: tuple, v_range: tuple, mitres: Sequence) -> Any:
+    """The blend of ``p`` as the exact rational NURBS of its analytic surface over the ranges
+    (:func:`_rational_plans`); a mitre would cut it along an intersection curve OCC approximates."""
+    if any(q is p for q, _ in mitres):
+        raise UnsupportedError(f"{p.name}: a mitre on a blend that also ends at a spherical corner is not "
+                               "handled yet")
+    return bk.face_from_surface(p.bf.analytic.to_nurbs(u_range, v_range))
+
+
+def _symmetric_v(surface: NurbsSurface) -> NurbsSurface:
+    """A transition reparametrised in v (Moebius, weights of pole column j times rho^j) so that its
+    end sections u = u0, u1 are the symmetric rational arcs (end weights equal), as on the cylinder
+    and sphere it meets; unchanged when the two ends need different rho (faces not orthogonal)."""
+    w = surface.weights
+    if surface.degree[1] != 2 or w is None or w.shape[1] != 3:
+        return surface
+    q0, q1 = w[0, 0] / w[0, 2], w[-1, 0] / w[-1, 2]
+    if abs(q0 - q1) > 1e-12 * q0:
+        return surface
+    rho = math.sqrt(q0)
+    return NurbsSurface(surface.degree, surface.knots_u, surface.mults_u, surface.knots_v, surface.mults_v,
+                        surface.poles, w * np.array([1.0, rho, rho * rho]))
+
+
+def _side_points(surface: Any, side: str) -> np.ndarray:
+    """Start, middle and end of a side ("u0", "u1", "v0", "v1") of a kernel NURBS patch."""
+    (a, b), (c, d) = surface.domain
+    t = np.array([0.0, 0.5, 1.0])
+    if side[0] == "u":
+        return surface.evaluate(np.full(3, a if side == "u0" else b), c + (d - c) * t)
+    return surface.evaluate(a + (b - a) * t, np.full(3, c if side == "v0" else d))
+
+
+def _corner_faces(bk: Any, vc: _VertexCorner, rational: bool, scale: float) -> tuple[list, list]:
+    """(native corner faces, tools) of a corner; tools are (input face, edge of a corner face lying
+    on it): the input face is split along the corner faces' own edges.  Analytic faces (OCC sphere,
+    torus) unless ``rational``; then the sphere octant and torus as exact rational NURBS
+    (:meth:`to_nurbs`), the transitions symmetric in v (:func:`_symmetric_v`), and a sphere triangle
+    that is no octant as the kernel's patch."""
+    def native(surface: Any) -> Any:
+        return bk.face_from_surface(surface)
+
+    if vc.blend is None:
+        s = vc.sphere
+        half = (0.0, 0.5 * math.pi)
+        if rational:
+            return [native(s.to_nurbs(half, half))], []
+        return [bk.face_on_range(bk.quadric_to_native(s), 0.0, 0.5 * math.pi, 0.0, 0.5 * math.pi)], []
+    cb = vc.blend
+    out = []
+    for cf in cb.corner_faces:
+        if cf.analytic is not None and cf.analytic_range is not None:
+            (u0, u1), (v0, v1) = cf.analytic_range
+            out.append(native(cf.analytic.to_nurbs((u0, u1), (v0, v1))) if rational else
+                       bk.face_on_range(bk.quadric_to_native(cf.analytic), u0, u1, v0, v1))
+        elif cf.kind == "sphere":
+            c, r = cb.vertex_ball
+            s = cf.surface
+            (a, b), (cc, d) = s.domain
+            octant = _octant(c, r, s.evaluate(np.array([a, b, a]), np.array([cc, cc, d])))
+            out.append(native(s) if octant is None else
+                       native(octant.to_nurbs((0.0, 0.5 * math.pi), (0.0, 0.5 * math.pi))) if rational else
+                       bk.face_on_range(bk.quadric_to_native(octant), 0.0, 0.5 * math.pi, 0.0, 0.5 * math.pi))
+        elif cf.kind == "transition":
+            out.append(native(_symmetric_v(cf.surface)))
+        else:
+            out.append(native(cf.surface))
+    names = ", ".join(p.name for p in vc.plans)
+    tools = []
+    for b in cb.boundaries:
+        if b.face < 3 or b.target[0] != "quadric":
+            continue
+        pts = _side_points(cb.faces[b.face].surface, b.side)
+        face = out[b.face - 3]
+        on = [e for e in bk.edges(face) if all(bk.distance(e, x) <= 1e-9 * scale for x in pts)]
+        if len(on) != 1:
+            raise UnsupportedError(f"{names} meet at {_fmt(vc.vertex)}: the {cb.faces[b.face].kind} corner face's "
+                                   f"side on a plane was not found ({len(on)} edges)")
+        tools.append((vc.faces[b.target[1]], on[0]))
+    return out, tools
+
+
+def _check_reach(plans: Sequence[_Plan], reach: dict) -> None:
+    """RadiusTooLargeError when the corners at the two ends of an edge reach further along it than
+    its length (their blends and transitions would cross).  A corner of planes scales with its
+    radii about its vertex (every length of its construction is a radius or a multiple of one), so
+    all radii times ``length / (reach_first + reach_last)`` fit exactly; the limit is that factor
+    (less 1e-6: the blends must not meet in a point) times the edge's radius."""
+    bad = []
+    for p in plans:
+        ends = [reach.get((p.index, k), 0.0) for k in (0, 1)]
+        length = float(p.info["length"])
+        if sum(ends) >= length * (1.0 - 1e-9):
+            bad.append((length / sum(ends) * (1.0 - 1e-6), p, ends, length))
+    if bad:
+        bad.sort(key=lambda x: x[0])
+        msg = "; ".join(f"{p.name}: the corners at its ends reach {ends[0]:.6g} and {ends[1]:.6g} along it, "
+                        f"together more than its length {length:.6g}; the largest radius that fits is "
+                        f"{factor * p.radius:.10g} (all radii scaled by {factor:.6g})"
+                        for factor, p, ends, length in bad)
+        raise RadiusTooLargeError(msg, limit=bad[0][0] * bad[0][1].radius)
 
 
 def _mitre(bk: Any, shape: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float) -> Plane:
@@ -446,7 +689,7 @@ def _end_section(bk: Any, arc: Any, vertex: np.ndarray, name: str) -> Any:
         raise UnsupportedError(f"{name}: the fillet's end section at {_fmt(vertex)}: {exc}") from None
 
 
-def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
+def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: float | None = None) -> Any:
     """The new solid: blend faces, corner faces, the split adjacent faces and end caps, sewn."""
     tol_pt = 1e-9 * scale
     # the ends of the open edges, grouped by vertex
@@ -465,6 +708,8 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
     caps: list[tuple[Any, _Plan, Any, np.ndarray]] = []   # (cap face, plan, cap plane, vertex)
     corners: list[Any] = []
     mitres: list[tuple[_Plan, Plane]] = []
+    vertex_corners: list[_VertexCorner] = []
+    reach: dict = {}                                  # (plan index, end) -> how far a corner reaches along it
     markers: list[np.ndarray] = [p.info["mid"] for p in plans]   # points of the material cut away
     for vertex, group in ends:
         markers.append(vertex)
@@ -482,15 +727,16 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
                 cyl.frame.z_dir @ cq.frame.z_dir)
             caps.append((cap[0], p, cq, vertex))
         elif len(group) == 3:
-            c, r, face, planes = _corner(bk, [p for p, _ in group], vertex, scale)
-            for p, k in group:
+            vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback)
+            for (p, k), c, far in zip(group, vc.cuts, vc.reach):
                 cyl = p.bf.analytic
                 rel = c - cyl.frame.origin
                 t = float(rel @ cyl.frame.z_dir)
                 if float(np.linalg.norm(rel - t * cyl.frame.z_dir)) > tol_pt:
                     raise UnsupportedError(f"{p.name}: the corner ball at {_fmt(vertex)} is not on its spine")
                 p.v_range[k] = t
-            corners.append(face)
+                reach[(p.index, k)] = far
+            vertex_corners.append(vc)
         elif len(group) == 2:
             plane = _mitre(bk, shape, [p for p, _ in group], vertex, scale)
             for p, k in group:
@@ -504,11 +750,20 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
         else:
             raise UnsupportedError(f"{', '.join(p.name for p, _ in group)} meet at {_fmt(vertex)}: "
                                    f"{len(group)} blended edges at a vertex (only 1, 2 or 3 are handled so far)")
+    _check_reach(plans, reach)
+    rational = _rational_plans(vertex_corners)
+    corner_tools: list[tuple[Any, Any]] = []          # (input face, corner face edge on it)
+    for vc in vertex_corners:
+        vc_faces, vc_tools = _corner_faces(bk, vc, bool(rational & {p.index for p in vc.plans}), scale)
+        corners += vc_faces
+        corner_tools += vc_tools
     for p in plans:
         (u0, u1), (v0, v1) = p.bf.analytic_range
         if p.kind == "exact cylinder":
             v0, v1 = sorted(p.v_range)
         p.blend_face = bk.face_on_range(bk.quadric_to_native(p.bf.analytic), u0, u1, v0, v1)
+        if p.index in rational:
+            p.blend_face = _rational_blend_face(bk, p, (u0, u1), (v0, v1), mitres)
         cuts = [plane for q, plane in mitres if q is p]
         if cuts:
             tools = [_plane_face(bk, plane, p.radius * 8.0 + 1e-3 * scale) for plane in cuts]
@@ -529,6 +784,9 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
                     if len(on) != 1:
                         raise UnsupportedError(f"{p.name}: the blend's contact on its {q.kind} face was not found")
                     tools += on
+        for f, e in corner_tools:
+            if bk.is_same(face, f):
+                tools.append(e)
         grow = []
         for cap, p, cq, vertex in caps:
             if bk.is_same(face, cap):
@@ -588,17 +846,23 @@ def _check(bk: Any, solid: Any, what: str) -> tuple[float, float]:
 
 
 def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, backend: Any = None,
-                fallback: str = "none") -> SolidBlend:
+                fallback: str = "none", setback: float | None = None) -> SolidBlend:
     """Blend ``edges`` of ``shape`` with ``radius`` (one, or one per edge); the full record.
 
     ``edges``: backend edge objects of ``shape``, or ``{"near": [x, y, z]}`` (the edge passing
     nearest the point), or a list of them.  ``fallback="occ"``: edges the exact construction does
     not support (UnsupportedError) go to OCC's ``BRepFilletAPI_MakeFillet`` and are listed in
-    ``fallback_edges``.  Errors: :class:`UnsupportedError` (naming the edge, its index and
-    geometry), :class:`RadiusTooLargeError` (with ``limit``), :class:`BadInputError`.
+    ``fallback_edges``.  ``setback`` (None: the kernel's default): at vertices of three blended
+    edges, how far beyond the vertex ball each edge blend ends before its transition begins
+    (:func:`kernel.corner.corner_blend`); giving it makes every such corner a spherical corner.
+    Errors: :class:`UnsupportedError` (naming the edge, its index and geometry),
+    :class:`RadiusTooLargeError` (with ``limit``), :class:`BadInputError`.
     """
     if fallback not in ("none", "occ"):
         raise BadInputError(f"fallback must be 'none' or 'occ', got {fallback!r}")
+    if setback is not None and (isinstance(setback, bool) or not isinstance(setback, (int, float, np.floating))
+                                or not math.isfinite(setback) or setback <= 0):
+        raise BadInputError(f"setback must be None or a positive finite length, got {setback!r}")
     bk, native, rewrap = _backend_for(shape, backend)
     if bk.solid_count(native) != 1:
         raise BadInputError(f"the input must be one solid, it has {bk.solid_count(native)}")
@@ -618,7 +882,7 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     current = native
     if plans:
         try:
-            current = _build(bk, native, plans, scale)
+            current = _build(bk, native, plans, scale, setback)
             _check(bk, current, ", ".join(p.name for p in plans))
         except UnsupportedError:
             if fallback != "occ":
@@ -642,6 +906,6 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
 
 
 def blend_edges(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, backend: Any = None,
-                fallback: str = "none") -> Any:
+                fallback: str = "none", setback: float | None = None) -> Any:
     """The new solid with ``edges`` blended (see :func:`blend_solid` for the arguments and errors)."""
-    return blend_solid(shape, edges, radius, tolerance, backend, fallback).shape
+    return blend_solid(shape, edges, radius, tolerance, backend, fallback, setback).shape

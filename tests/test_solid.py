@@ -299,11 +299,6 @@ def test_concave_inner_corner(backend, tmp_path):
     assert surface_types(backend, result.shape) == ["cylinder"] * 3 + ["plane"] * 9 + ["sphere"]
 
 
-def test_unequal_radii_at_a_corner_are_not_handled_yet(backend):
-    with pytest.raises(UnsupportedError, match="unequal radii"):
-        blend_edges(make_box(backend), CORNER_EDGES, [0.5, 0.5, 0.7])
-
-
 def test_hole_top_edge_convex_torus_fillet(backend, tmp_path):
     solid0 = make_hole(backend)
     v0 = 100.0 - math.pi * R_BOSS ** 2
