@@ -52,8 +52,13 @@ def face_grid(face: Any, n: int = 24) -> tuple[np.ndarray, np.ndarray, np.ndarra
             pts[i, j], d_u[i, j], d_v[i, j], on[i, j] = p.Coord(), d1u.Coord(), d1v.Coord(), True
     c = np.cross(d_u, d_v)
     size = np.linalg.norm(c, axis=-1)
-    # a pole of the parametrisation (a sphere's apex) has no normal
-    inside = on & (size > 1e-12 * np.maximum(np.linalg.norm(d_u, axis=-1) * np.linalg.norm(d_v, axis=-1), 1e-300))
+    # a pole of the parametrisation (a sphere's apex, a corner patch's collapsed edge) has no normal, and
+    # next to it the normal from d_u x d_v carries the rounding of a vanishing derivative: points where a
+    # derivative is below 1e-4 of its largest on the face are left out
+    lu, lv = np.linalg.norm(d_u, axis=-1), np.linalg.norm(d_v, axis=-1)
+    regular = (lu > 1e-4 * max(float(lu[on].max(initial=0.0)), 1e-300)) & (
+        lv > 1e-4 * max(float(lv[on].max(initial=0.0)), 1e-300))
+    inside = on & regular & (size > 1e-12 * np.maximum(lu * lv, 1e-300))
     nrm = np.where(inside[..., None], c / np.where(size > 0, size, 1.0)[..., None], 0.0)
     return us, vs, pts, nrm, inside
 
