@@ -17,6 +17,7 @@ from kernel.errors import BadInputError
 from kernel.quadrics import quadric_from_dict
 
 from .jobs import JobContext, JobResult, face_record, number_field, register_job
+from .progress import track
 
 __all__ = ["job_blend", "occ_envelope_error"]
 
@@ -87,7 +88,7 @@ def job_blend(job: dict, ctx: JobContext) -> JobResult:
                                tolerance=tolerance, law_start=start)
     records, shapes = [], []
     occ_max, occ_samples = 0.0, 0
-    for face in blend.faces:
+    for face in track(blend.faces, "measuring the blend faces by OCC"):
         err, ns = occ_envelope_error(face, quadrics, radius if law is None else law, ctx.backend)
         occ_max, occ_samples = max(occ_max, err), occ_samples + ns
         extra = {"across": face.across, "closed": face.closed, "envelope_error_occ": err,

@@ -19,6 +19,7 @@ from kernel.errors import BadInputError
 from kernel.nurbs import NurbsCurve
 
 from .jobs import JobContext, JobResult, face_record, number_field, register_job
+from .progress import track
 
 
 def _curve_field(job: dict, name: str) -> NurbsCurve:
@@ -64,7 +65,7 @@ def job_canal(job: dict, ctx: JobContext) -> JobResult:
     surfaces, cert = canal_surface(spine, radius, tolerance=tolerance, arc=arc, touching=touching)
     canal = CanalSurface(spine, radius)
     faces, records, again = [], [], []
-    for s in surfaces:
+    for s in track(surfaces, "measuring the canal faces"):
         face = ctx.backend.face_from_surface(s)
         faces.append(face)
         held = ctx.backend.face_info(face)["nurbs"]

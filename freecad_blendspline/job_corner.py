@@ -27,6 +27,7 @@ from kernel.errors import BadInputError, ToleranceUnreachableError
 from kernel.quadrics import quadric_from_dict
 
 from .jobs import JobContext, JobResult, face_record, number_field, register_job
+from .progress import track
 
 __all__ = ["job_corner", "occ_boundary_measure"]
 
@@ -56,7 +57,7 @@ def occ_boundary_measure(corner: Any, backend: Any, n: int = 21) -> tuple[float,
     natives = [backend.surface_to_native(f.surface) for f in faces]
     quads = [backend.quadric_to_native(q) for q in corner.quadrics]
     gap, g1, count = 0.0, 0.0, 0
-    for rec in boundary_samples(corner, n):
+    for rec in track(boundary_samples(corner, n), "measuring the corner boundaries by OCC"):
         bd = rec["boundary"]
         nat = natives[bd.face]
         dom = faces[bd.face].surface.domain

@@ -75,11 +75,39 @@ class Backend(Protocol):
     def planar_face_from_edges(self, edges: Sequence[Any]) -> Any: ...
     def merge_faces(self, faces: Sequence[Any]) -> list: ...
 
+    # sampling, for measurements (freecad_blendspline.check)
+    def edge_points(self, edge: Any, n: int = 16) -> np.ndarray: ...
+    def face_samples(self, face: Any, n: int = 16) -> tuple[np.ndarray, np.ndarray]: ...
+    def face_normals(self, face: Any, points: np.ndarray) -> np.ndarray: ...
+
     # exchange
     def write_step(self, shape: Any, path: str) -> None: ...
     def read_step(self, path: str) -> Any: ...
     def write_brep(self, shape: Any, path: str) -> None: ...
     def read_brep(self, path: str) -> Any: ...
+
+
+def _unit_rows(nrm: Sequence) -> np.ndarray:
+    """``S_u x S_v`` rows (NaN where unknown) made unit, NaN where ``|S_u x S_v|`` is at most 1e-10 of
+    the largest of the batch: there (a pole, a collapsed iso-curve) the normal's direction is
+    rounding noise (the criterion of :func:`kernel.envelope.grid_points_normals`)."""
+    d = np.array(nrm, dtype=float).reshape(-1, 3)
+    m = np.linalg.norm(d, axis=1)
+    finite = np.isfinite(m)
+    top = float(m[finite].max()) if np.any(finite) else 0.0
+    ok = finite & (m > 1e-10 * top)
+    out = np.full_like(d, np.nan)
+    out[ok] = d[ok] / m[ok, None]
+    return out
+
+
+def _unit_normals(pts: Sequence, nrm: Sequence) -> tuple[np.ndarray, np.ndarray]:
+    """Points and unit normals of ``face_samples`` (both backends), without the nodes whose normal
+    :func:`_unit_rows` rejects."""
+    p = np.array(pts, dtype=float).reshape(-1, 3)
+    n = _unit_rows(nrm)
+    keep = np.all(np.isfinite(n), axis=1)
+    return p[keep], n[keep]
 
 
 def get_backend(name: str = "ocp") -> Backend:

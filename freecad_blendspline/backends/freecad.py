@@ -17,7 +17,7 @@ import numpy as np
 from kernel.errors import BadInputError
 from kernel.nurbs import NurbsCurve, NurbsSurface
 
-from . import FaceInfo
+from . import FaceInfo, _unit_normals, _unit_rows
 from ._boundary import prepare_loops
 from ._quadric_map import frame_of_quadric, quadric_from_evaluator
 
@@ -259,14 +259,24 @@ class FreeCADBackend:
     def read_step(self, path: str):
         if not os.path.isfile(path):
             raise BadInputError(f"no such STEP file: {path}")
-        return Part.read(os.fspath(path))
+        try:
+            return Part.read(os.fspath(path))
+        except RuntimeError as exc:  # FreeCAD's "Error in reading STEP" (Base.FreeCADError)
+            raise BadInputError(f"FreeCAD's STEP reader could not read {path}: {exc}") from None
 
     def write_brep(self, shape, path: str) -> None:
         shape.exportBrep(os.fspath(path))
 
     def read_brep(self, path: str):
+        if not os.path.isfile(path):
+            raise BadInputError(f"no such BREP file: {path}")
         shape = Part.Shape()
-        shape.read(os.fspath(path))
+        try:
+            shape.read(os.fspath(path))
+        except RuntimeError as exc:
+            raise BadInputError(f"FreeCAD could not read the BREP file {path}: {exc}") from None
+        if shape.isNull():  # FreeCAD reads an unparsable BREP file as a null shape, silently
+            raise BadInputError(f"FreeCAD could not read the BREP file {path}")
         return shape
 
 
@@ -385,6 +395,47 @@ class FreeCADBackend:
             return Part.Face(Part.Wire(list(edges)))
         except Part.OCCError as exc:
             raise BadInputError(f"FreeCAD could not make a planar face from the edges: {exc}") from None
+
+    # ------------------------------------------------------------------ sampling (freecad_blendspline.check)
+    def edge_points(self, edge, n: int = 16) -> np.ndarray:
+        """``n`` points of the edge at uniform parameters of its curve, ends included (``Edge.valueAt``)."""
+        ts = np.linspace(edge.FirstParameter, edge.LastParameter, int(n))
+        return np.array([tuple(edge.valueAt(float(t))) for t in ts], dtype=float).reshape(-1, 3)
+
+    def face_normals(self, face, points) -> np.ndarray:
+        """As the OCP backend's: ``S_u x S_v`` (``Face.derivative1At``, orientation counted) at the
+        parameters of each point's foot (``Surface.parameter``); NaN rows where FreeCAD finds none or
+        ``|S_u x S_v|`` is at most 1e-10 of its largest over the points.  Shape (k, 3)."""
+        flip = -1.0 if face.Orientation == "Reversed" else 1.0
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        out = np.full((len(pts), 3), np.nan)
+        for k, q in enumerate(pts):
+            try:
+                u, v = face.Surface.parameter(_vec(q))
+                du, dv = face.derivative1At(u, v)
+            except Part.OCCError:
+                continue
+            out[k] = flip * np.cross(tuple(du), tuple(dv))
+        return _unit_rows(out)
+
+    def face_samples(self, face, n: int = 16) -> tuple[np.ndarray, np.ndarray]:
+        """As the OCP backend's: the nodes of an ``n`` x ``n`` grid over ``Face.ParameterRange``
+        (``BRepTools::UVBounds``) that lie in the face (``Face.isPartOfDomain``: BRepTopAdaptor_FClass2d,
+        in or on), with the outward unit normals (orientation counted) of ``S_u x S_v`` from
+        ``Face.derivative1At``; nodes where ``|S_u x S_v|`` is at most 1e-10 of its largest value on
+        the nodes (a pole, a collapsed iso-curve) are left out."""
+        u0, u1, v0, v1 = face.ParameterRange
+        flip = -1.0 if face.Orientation == "Reversed" else 1.0
+        pts, nrm = [], []
+        for u in np.linspace(u0, u1, int(n)):
+            for v in np.linspace(v0, v1, int(n)):
+                u_, v_ = float(u), float(v)
+                if not face.isPartOfDomain(u_, v_):
+                    continue
+                du, dv = face.derivative1At(u_, v_)
+                pts.append(tuple(face.valueAt(u_, v_)))
+                nrm.append(flip * np.cross(tuple(du), tuple(dv)))
+        return _unit_normals(pts, nrm)
 
     def merge_faces(self, faces: Sequence[Any]) -> list:
         """The union of coplanar faces: fused and their common edges removed (``removeSplitter``:

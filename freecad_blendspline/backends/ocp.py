@@ -36,7 +36,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape
 from kernel.errors import BadInputError
 from kernel.nurbs import NurbsCurve, NurbsSurface
 
-from . import FaceInfo
+from . import FaceInfo, _unit_normals, _unit_rows
 from ._boundary import prepare_loops
 from ._quadric_map import frame_of_quadric, quadric_from_evaluator
 
@@ -528,6 +528,63 @@ class OcpBackend:
         if not maker.IsDone():
             raise BadInputError(f"OCC could not make a planar face from the wire (error {maker.Error()})")
         return maker.Face()
+
+    # ------------------------------------------------------------------ sampling (freecad_blendspline.check)
+    def edge_points(self, edge: Any, n: int = 16) -> np.ndarray:
+        """``n`` points of the edge at uniform parameters of its curve, ends included
+        (``BRepAdaptor_Curve``, the edge's location counted); shape (n, 3)."""
+        from OCP.BRepAdaptor import BRepAdaptor_Curve
+        c = BRepAdaptor_Curve(edge)
+        ts = np.linspace(c.FirstParameter(), c.LastParameter(), int(n))
+        return np.array([c.Value(float(t)).Coord() for t in ts]).reshape(-1, 3)
+
+    def face_normals(self, face: Any, points: np.ndarray) -> np.ndarray:
+        """The face's outward unit normals (orientation counted, ``BRepGProp_Face``) at the feet of
+        ``points`` on its surface (one ``GeomAPI_ProjectPointOnSurf``, initialised once: ``face_normal``
+        for many points); NaN rows where the projection fails or ``|S_u x S_v|`` is at most 1e-10 of
+        its largest over the points (a collapsed iso-curve: the direction is noise).  Shape (k, 3)."""
+        from OCP.BRepGProp import BRepGProp_Face
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        surf = BRep_Tool.Surface_s(face)
+        u0, u1, v0, v1 = surf.Bounds()  # the whole surface, as face_normal's projection
+        big = 1e6
+        proj = GeomAPI_ProjectPointOnSurf()
+        proj.Init(surf, max(u0, -big), min(u1, big), max(v0, -big), min(v1, big))
+        prop = BRepGProp_Face(face)
+        out = np.full((len(pts), 3), np.nan)
+        p, d = gp_Pnt(), gp_Vec()
+        for k, q in enumerate(pts):
+            proj.Perform(gp_Pnt(*map(float, q)))
+            if not proj.IsDone() or proj.NbPoints() == 0:
+                continue
+            u, v = proj.LowerDistanceParameters()
+            prop.Normal(u, v, p, d)
+            out[k] = d.Coord()
+        return _unit_rows(out)
+
+    def face_samples(self, face: Any, n: int = 16) -> tuple[np.ndarray, np.ndarray]:
+        """Points and outward unit normals (the face's orientation counted, ``BRepGProp_Face``) at
+        the nodes of an ``n`` x ``n`` grid over the face's parameter bounds (``BRepTools::UVBounds``)
+        that lie in the face (``BRepTopAdaptor_FClass2d``: in or on its boundary); nodes where
+        ``|S_u x S_v|`` is at most 1e-10 of its largest value on the nodes (a pole of a sphere, a
+        collapsed iso-curve, where the normal's direction is rounding noise) are left out, as in
+        :func:`kernel.envelope.grid_points_normals`.  Shapes (k, 3)."""
+        from OCP.BRepGProp import BRepGProp_Face
+        from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+        from OCP.TopAbs import TopAbs_OUT
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        inside = BRepTopAdaptor_FClass2d(face, 1e-9)
+        prop = BRepGProp_Face(face)
+        pts, nrm = [], []
+        p, d = gp_Pnt(), gp_Vec()
+        for u in np.linspace(u0, u1, int(n)):
+            for v in np.linspace(v0, v1, int(n)):
+                if inside.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_OUT:
+                    continue
+                prop.Normal(float(u), float(v), p, d)
+                pts.append(p.Coord())
+                nrm.append(d.Coord())
+        return _unit_normals(pts, nrm)
 
     def merge_faces(self, faces: Sequence[Any]) -> list:
         """The union of coplanar faces: fused (``BRepAlgoAPI_Fuse``) and their common edges removed
