@@ -235,7 +235,13 @@ def run_job(job: Any, ctx: JobContext, out_path: str | None) -> tuple[int, dict]
             raise UnsupportedError(f"unknown job {name!r}; known jobs: {', '.join(sorted(JOBS))}")
         result = JOBS[name](job, ctx)
         if out_path:
-            ctx.backend.write_step(result.shape, out_path)
+            folder = os.path.dirname(os.path.abspath(out_path))
+            if not os.path.isdir(folder):
+                raise BadInputError(f"cannot write {out_path}: the folder {folder} does not exist")
+            try:
+                ctx.backend.write_step(result.shape, out_path)
+            except OSError as exc:
+                raise BadInputError(f"cannot write {out_path}: {exc}") from None
         report.update(ok=True, faces=result.faces, max_radius=result.max_radius,
                       certificate=None if result.certificate is None else result.certificate.to_dict())
         report.update(result.extra)

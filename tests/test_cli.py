@@ -402,6 +402,12 @@ def test_run_bad_input_exits_2_with_one_line_naming_the_problem(tmp_path):
     assert too_large["error"]["limit"] == pytest.approx(1.5, rel=1e-6)
     proc = cli("run", tmp_path / "no_such_job.json")
     assert proc.returncode == 2 and "no_such_job.json" in _one_line_error(proc)
+    good = {"format": "blendspline/1", "job": "nurbs_of_quadric", "surface": plane, "u_range": [0, 1],
+            "v_range": [0, 1]}
+    (tmp_path / "good.json").write_text(json.dumps(good))
+    proc = cli("run", tmp_path / "good.json", "--out", tmp_path / "no_such_folder" / "x.step")
+    assert proc.returncode == 2, proc.stderr
+    assert "no_such_folder" in _one_line_error(proc) and "does not exist" in _one_line_error(proc)
 
 
 def test_check_command_output_and_exit_codes(shapes):

@@ -47,3 +47,27 @@ def test_readme_python_examples_run(tmp_path):
         proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True,
                               timeout=300, env={**os.environ, "PYTHONPATH": ROOT})
         assert proc.returncode == 0, (text, proc.stderr)
+
+
+def test_readme_check_command_runs(tmp_path):
+    """The README's ``check`` command, on a blended box written by blend_solid (one valid closed solid
+    whose four cylinder faces are rolling-ball blends of its planes)."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+
+    from freecad_blendspline.backends import get_backend
+    from freecad_blendspline.solid import blend_edges
+
+    line = re.search(r"```\n(python -m freecad_blendspline check \S+)\n```", _readme()).group(1)
+    bk = get_backend("ocp")
+    box = BRepPrimAPI_MakeBox(10.0, 8.0, 6.0).Shape()
+    edges = [{"near": p} for p in ([5, 0, 6], [5, 8, 6], [0, 4, 6], [10, 4, 6])]
+    bk.write_step(blend_edges(box, edges, 1.0), str(tmp_path / "part.step"))
+    args = line.split()[1:]
+    proc = subprocess.run([sys.executable] + args, cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, PYTHONPATH=os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")])))
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert "valid" in out and "envelope" in out
+    # four blend faces, each within rounding of the exact envelope
+    errors = [float(x) for x in re.findall(r"envelope error ([0-9.eE+-]+)", out)]
+    assert len(errors) >= 4 and max(errors) < 1e-9, out
