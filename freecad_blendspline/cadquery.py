@@ -1,7 +1,9 @@
 """cadquery and build123d front door (anchors.md section 3: a plugin adds Workplane methods).
 
 ``import freecad_blendspline.cadquery`` adds ``Workplane.rolling_ball(radius, tolerance=1e-6,
-fallback="none")``: the selected edges of the Workplane's solid are blended by
+fallback="none", setback=None)`` and ``Workplane.corner_setback(setback)`` (a setback for the corners of
+the ``rolling_ball`` calls that follow it in the chain): the selected edges of the Workplane's solid are
+blended by
 :func:`freecad_blendspline.solid.blend_solid` (exact blends; ``fallback="occ"`` hands unsupported edges
 to OCC's fillet) and a new Workplane holding the blended solid is returned, as cadquery's own ``fillet``
 does.  For scripts without a Workplane: :func:`rolling_ball` on a ``cq.Solid`` or a build123d
@@ -22,23 +24,47 @@ __all__ = ["rolling_ball", "rolling_ball_record", "erbs_face"]
 
 
 def rolling_ball_record(solid: Any, edges: Sequence[Any], radius: float | Sequence[float], tolerance: float = 1e-6,
-                        fallback: str = "none") -> SolidBlend:
+                        fallback: str = "none", setback: float | None = None) -> SolidBlend:
     """The full record (:class:`~freecad_blendspline.solid.SolidBlend`) of blending ``edges`` (cadquery or
-    build123d ``Edge`` objects, OCP ``TopoDS_Edge``, or ``{"near": [x, y, z]}``) of ``solid``."""
+    build123d ``Edge`` objects, OCP ``TopoDS_Edge``, or ``{"near": [x, y, z]}``) of ``solid``; ``setback``:
+    how far the edge blends end before the corners where three of them meet (None: the kernel's default)."""
     natives = [e.wrapped if hasattr(e, "wrapped") else e for e in edges]
-    return blend_solid(solid, natives, radius, tolerance=tolerance, backend="ocp", fallback=fallback)
+    return blend_solid(solid, natives, radius, tolerance=tolerance, backend="ocp", fallback=fallback,
+                       setback=setback)
 
 
 def rolling_ball(solid: Any, edges: Sequence[Any], radius: float | Sequence[float], tolerance: float = 1e-6,
-                 fallback: str = "none") -> Any:
+                 fallback: str = "none", setback: float | None = None) -> Any:
     """``solid`` (a ``cq.Solid``/``cq.Shape``, a build123d ``Solid``/``Part``, or an OCP shape) with
     ``edges`` blended; a new object of the same kind (the input is not modified)."""
-    return rolling_ball_record(solid, edges, radius, tolerance, fallback).shape
+    return rolling_ball_record(solid, edges, radius, tolerance, fallback, setback).shape
+
+
+_SETBACK_ATTR = "_blendspline_corner_setback"
+
+
+def _workplane_corner_setback(self: cq.Workplane, setback: float) -> cq.Workplane:
+    """A new Workplane with the same objects whose following ``rolling_ball`` calls use ``setback`` at
+    their corners (``wp.edges(...).corner_setback(2.0).rolling_ball(1.0)``)."""
+    if isinstance(setback, bool) or not isinstance(setback, (int, float)) or not setback > 0 or setback == float("inf"):
+        raise ValueError(f"corner_setback needs a positive finite length, got {setback!r}")
+    out = self.newObject(self.objects)
+    setattr(out, _SETBACK_ATTR, float(setback))
+    return out
+
+
+def _chain_setback(wp: Any) -> float | None:
+    while wp is not None:
+        if hasattr(wp, _SETBACK_ATTR):
+            return getattr(wp, _SETBACK_ATTR)
+        wp = getattr(wp, "parent", None)
+    return None
 
 
 def _workplane_rolling_ball(self: cq.Workplane, radius: float, tolerance: float = 1e-6,
-                            fallback: str = "none") -> cq.Workplane:
-    """Blend the selected edges of the Workplane's solid (cadquery plugin method, like ``fillet``)."""
+                            fallback: str = "none", setback: float | None = None) -> cq.Workplane:
+    """Blend the selected edges of the Workplane's solid (cadquery plugin method, like ``fillet``);
+    ``setback`` defaults to the chain's ``corner_setback``."""
     edges = [o for o in self.objects if isinstance(o, cq.Edge)]
     if not edges:
         raise ValueError("rolling_ball needs edges selected on the Workplane (e.g. .edges('|Z'))")
@@ -46,7 +72,8 @@ def _workplane_rolling_ball(self: cq.Workplane, radius: float, tolerance: float 
     solids = solid.Solids() if hasattr(solid, "Solids") else [solid]
     if len(solids) != 1:
         raise ValueError(f"rolling_ball blends one solid, the Workplane holds {len(solids)}")
-    result = rolling_ball(solids[0], edges, radius, tolerance, fallback)
+    result = rolling_ball(solids[0], edges, radius, tolerance, fallback,
+                          _chain_setback(self) if setback is None else setback)
     return self.newObject([result])
 
 
@@ -59,3 +86,4 @@ def erbs_face(erbs: Any, tolerance: float = 1e-8, world: str = "cadquery") -> tu
 
 
 cq.Workplane.rolling_ball = _workplane_rolling_ball
+cq.Workplane.corner_setback = _workplane_corner_setback

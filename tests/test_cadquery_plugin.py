@@ -82,3 +82,28 @@ def test_rolling_ball_errors_are_clear():
     # solid (the combined limit of neighbouring edges is not computed yet, so no limit is given)
     with pytest.raises(UnsupportedError, match="edge"):
         cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(4.5)
+
+
+def test_workplane_corner_setback_chain():
+    """``.corner_setback(s).rolling_ball(r)`` on the three edges at a box corner: the corner is built with
+    setback s (volume against the independent divergence-theorem reference of tests/test_solid_corners.py),
+    and it differs from the default corner's."""
+    from cadquery.selectors import BoxSelector
+
+    from tests.test_solid_corners import three_edge_volume
+
+    dims = (10.0, 8.0, 6.0)
+    sel = (BoxSelector((-1, -0.1, -0.1), (11, 0.1, 0.1)) + BoxSelector((-0.1, -1, -0.1), (0.1, 9, 0.1))
+           + BoxSelector((-0.1, -0.1, -1), (0.1, 0.1, 7)))
+    wp = cq.Workplane("XY").box(*dims, centered=False)
+    plain = wp.edges(sel).rolling_ball(1.0)
+    setback = wp.edges(sel).corner_setback(2.5).rolling_ball(1.0)
+    ocp = get_backend("ocp")   # BRepGProp's adaptive volume (cadquery's Volume() uses the coarse default)
+    v_plain, v_set = ocp.volume(plain.val().wrapped), ocp.volume(setback.val().wrapped)
+    assert setback.val().isValid()
+    assert v_set == pytest.approx(three_edge_volume(dims, (1.0, 1.0, 1.0), 2.5), rel=1e-9)
+    assert v_plain == pytest.approx(three_edge_volume(dims, (1.0, 1.0, 1.0)), rel=1e-9)
+    assert abs(v_set - v_plain) > 1e-3
+    assert ocp.volume(wp.val().wrapped) == pytest.approx(math.prod(dims), rel=1e-12)   # the input is untouched
+    with pytest.raises(ValueError, match="corner_setback"):
+        wp.edges(sel).corner_setback(-1.0)
