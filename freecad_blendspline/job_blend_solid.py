@@ -2,10 +2,11 @@
 
 ``{"job": "blend_solid", "tolerance": 1e-6, "input": "part.step", "edges": "all" | [{"near": [x, y, z],
 "radius": 2.0}, ...], "radius": 1.0, "fallback": "none" | "occ"}``; a relative ``input`` is relative to
-the job file's folder.  The blending is :func:`freecad_blendspline.solid.blend_solid` (exact blends; edges
-it does not support raise ``unsupported`` unless ``fallback`` is ``"occ"``).  The report adds ``valid``
-(BRepCheck), ``volume``, ``max_edge_tolerance`` and per edge its description, kind (exact cylinder, exact
-torus, occ fallback), radius and whether the fallback was used.  A variable radius (``radius_law``) is not
+the job file's folder.  The blending is :func:`freecad_blendspline.solid.blend_solid` (exact and fitted
+blends; edges it does not support raise ``unsupported`` unless ``fallback`` is ``"occ"``).  The report adds
+``valid`` (BRepCheck), ``volume``, ``max_edge_tolerance`` and per edge its description, kind (exact
+cylinder, exact torus, exact pipe, fitted, occ fallback), radius, certificate (a fitted blend's is the
+kernel's) and whether the fallback was used.  A variable radius (``radius_law``) is not
 supported yet (exit 2, ``unsupported``).
 """
 
@@ -89,6 +90,8 @@ def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
     def edge_certificate(e: Any) -> dict | None:
         if e.kind == "occ fallback":
             return None  # OCC's fillet proves nothing; its faces are measured by `blendspline check` only
+        if e.certificate is not None:   # an exact pipe or a fitted blend: the kernel's own certificate
+            return e.certificate.to_dict()
         return Certificate(tolerance, 0.0, float(result.max_tolerance), 1,
                            f"{e.kind}: an exact analytic face; measured: the solid's largest edge tolerance",
                            exact=True).to_dict()
@@ -97,7 +100,16 @@ def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
                  "fallback": e.kind == "occ fallback", "convex": e.convex, "certificate": edge_certificate(e)}
                 for e in result.edges]
     cert = None
-    if not result.fallback_edges:
+    fitted = [e.certificate for e in result.edges if e.certificate is not None]
+    if fitted and not result.fallback_edges:
+        # pipes and fitted blends among them: their kernel certificates (bound, envelope error), the
+        # analytic faces' bound 0 and the solid's largest edge tolerance
+        cert = Certificate(tolerance, max(c.bound for c in fitted),
+                           max([c.measured for c in fitted] + [float(result.max_tolerance)]), len(faces),
+                           "exact analytic faces (bound 0) and the kernel's certificates of the exact pipes and "
+                           "fitted blends (their bound; measured: their envelope error), with the largest edge "
+                           "tolerance of the sewn, BRepCheck-valid solid", exact=all(c.exact for c in fitted)).require()
+    elif not result.fallback_edges:
         # every blend face is an exact analytic surface (cylinder, torus, sphere): proven bound 0; measured:
         # the largest edge tolerance of the sewn solid (how far its edges are from their faces)
         cert = Certificate(tolerance, 0.0, float(result.max_tolerance), len(faces),

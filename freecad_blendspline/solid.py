@@ -20,11 +20,25 @@ the same kind; the input is never modified.  For each edge:
    circles, checked to lie on the adjacent quadric to 1e-12 of the model size), not edges of the
    kernel's rational contact curves with their pcurves: the two parametrisations of one circle
    (rational and by angle) made sewing raise edge tolerances to 1e-6 .. 5e-6;
+4b. a blend that is no analytic cylinder or torus (an exact rational pipe, or a fitted, certified
+   NURBS from :mod:`kernel.blend_fit`) runs along a closed chain of edges between the two faces (one
+   closed edge, or a closed curve cut at seams into several edges, blended as one; the other edges
+   of the chain need not be asked for): its face is the kernel NURBS over its whole domain (checked:
+   one boundary edge on each quadric, to four times the contact's measured gap, ~1e-9 for a fitted
+   blend, rounding for a pipe); each adjacent face is split along an edge of the kernel's contact
+   curve that carries the kernel's pcurve on that face's own surface (``Backend.edge_on_face``:
+   OCC's splitter keeps it rather than projecting; the pcurves in the result are the kernel's to
+   1e-14), and the pieces with an edge on the old chain are dropped (a seam may cut them into
+   several).  Where the two surfaces are tangent the kernel cuts the blend into faces whose section
+   shrinks to a point (the equal tee): the faces that run along the chain with their contacts on the
+   two faces are used, each its own plan, meeting end to end at those points.  The contacts must lie
+   on the faces, else RadiusTooLargeError with the largest radius for which they do
+   (:func:`_general_limit`);
 5. checks (raised, never returned as a success): ``BRepCheck_Analyzer`` valid, one solid, no free
    edges, edge tolerances at most ``EDGE_TOLERANCE``.
 
-Supported now (exact faces only; every face of the result is a plane, cylinder, cone, sphere or
-torus of OCC):
+Supported now (every face of the result is a plane, cylinder, cone, sphere or torus of OCC, but for
+the B-spline faces of pipes and fitted blends):
 
 * straight edges between two planes: exact cylinder fillets, convex or concave; each end is
   - a planar face across the edge (an end cap: cut by the fillet's end arc at a convex edge, grown
@@ -40,13 +54,22 @@ torus of OCC):
 * closed circular edges between coaxial surfaces of revolution (plane and cylinder, plane and
   cone, sphere and cylinder, ...): exact torus fillets, convex (a hole's rim) and concave (a boss's
   foot);
+* closed edges (step 4b) whose blend is an exact rational pipe (a plate with an oblique cylinder
+  boss; the equal tee R5 x R5, through the two points where the cylinders are tangent) or fitted
+  and certified (the pipe tee R5 x R3, an oblique or offset branch, a cylinder branch into a sphere
+  or a cone off its axis, a cross hole through a cylinder), concave or convex, also where seams cut
+  the edge or cross the contact curves and on moved (located) solids; edge tolerances 1e-7 (OCP),
+  1e-7 .. 1.4e-7 (FreeCAD: on a located face FreeCAD 0.20 cannot put the kernel pcurve on the
+  face's own surface, and OCC's splitter projects the edge instead);
 * several such edges at once.
 
 Not yet (UnsupportedError naming the edge; ``fallback="occ"`` hands the edges to OCC): a face
 both cut and grown (convex and concave blends ending on it), corners and mitres with unequal
 radii, corners of non-perpendicular planes, end faces not across the edge, vertices of more than
-three faces, open edges with torus blends, fitted (non-exact) blends, tangent chains, variable
-radius.
+three faces, open edges with torus blends, open edges with pipe or fitted blends (their ends on a
+face) and pipe or fitted blends meeting other blends at a vertex, pipe blends that end inside the
+faces other than where the surfaces are tangent, tangent chains of edges between different faces,
+variable radius.
 """
 
 from __future__ import annotations
@@ -75,7 +98,9 @@ _SEW_TOLERANCE = 1e-6
 @dataclass(frozen=True)
 class EdgeBlend:
     """What was done to one edge: its index in the input solid's edge list, its description, the
-    radius, ``kind`` ("exact cylinder", "exact torus", or "occ fallback"), convexity, ball sides."""
+    radius, ``kind`` ("exact cylinder", "exact torus", "exact pipe", "fitted", or "occ fallback"),
+    convexity, ball sides; ``certificate``: the kernel's (kernel.certify.Certificate) for "exact
+    pipe" and "fitted" blends, else None."""
 
     index: int
     description: str
@@ -83,6 +108,7 @@ class EdgeBlend:
     kind: str
     convex: bool | None = None
     ball_side: tuple[int, int] | None = None
+    certificate: Any = None
 
 
 @dataclass(frozen=True)
@@ -307,6 +333,11 @@ class _Plan:
     kind: str
     v_range: list = field(default_factory=lambda: [None, None])
     blend_face: Any = None
+    chain: tuple = ()                                   # a closed chain the blend replaces (indices)
+    chain_edges: list = field(default_factory=list)     # its edges
+    certificate: Any = None                             # the kernel's, for pipes and fitted blends
+    siblings: list = field(default_factory=list)        # more faces of the same blend (their own plans)
+    part_of: Any = None                                 # a sibling's first plan
 
 
 def _plan_edge(bk: Any, shape: Any, edge: Any, index: int, name: str, radius: float, tolerance: float,
@@ -330,6 +361,9 @@ def _plan_edge(bk: Any, shape: Any, edge: Any, index: int, name: str, radius: fl
     except NoContactError as exc:
         raise NoContactError(f"{name}: {exc}") from None
     bf = _pick_face(blend, mid)
+    if bf.analytic is None:
+        return _plan_general(bk, shape, index, name, radius, info, faces, quadrics, convex, sides, blend, bf,
+                             bounds, tolerance, scale)
     if not _feasible(bk, faces, quadrics, radius, sides, bounds, mid, scale):
         limit = _limit(bk, faces, quadrics, radius, sides, bounds, mid, scale)
         raise RadiusTooLargeError(
@@ -505,6 +539,9 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
             raise UnsupportedError(f"{', '.join(p.name for p, _ in group)} meet at {_fmt(vertex)}: "
                                    f"{len(group)} blended edges at a vertex (only 1, 2 or 3 are handled so far)")
     for p in plans:
+        if p.bf.analytic is None:
+            p.blend_face = _general_blend_face(bk, p, scale)
+            continue
         (u0, u1), (v0, v1) = p.bf.analytic_range
         if p.kind == "exact cylinder":
             v0, v1 = sorted(p.v_range)
@@ -525,7 +562,7 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
             for f, q in zip(p.faces, p.quadrics):
                 if bk.is_same(face, f):
                     users.append(p.name)
-                    on = _edges_on(bk, p.blend_face, q, scale)
+                    on = _contact_edges(bk, p, face, q, scale)
                     if len(on) != 1:
                         raise UnsupportedError(f"{p.name}: the blend's contact on its {q.kind} face was not found")
                     tools += on
@@ -553,7 +590,8 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float) -> Any:
             out.append(face)
             continue
         pieces = bk.split_face(face, tools)
-        keep = [f for f in pieces if all(bk.distance(f, m) > gap for m in markers)]
+        keep = [f for f in pieces if all(bk.distance(f, m) > gap for m in markers)
+                and not _on_chain(bk, f, plans, scale)]
         if len(pieces) < 2 or not keep:
             raise UnsupportedError(f"{', '.join(users)}: splitting a face along the blend boundaries gave "
                                    f"{len(pieces)} pieces, {len(keep)} away from the blended edges")
@@ -584,6 +622,313 @@ def _check(bk: Any, solid: Any, what: str) -> tuple[float, float]:
     return vol, tol
 
 
+# --------------------------------------------------------------------------- exact pipes and fitted blends
+
+
+_PCURVE_LIMIT = 0.25 * EDGE_TOLERANCE   # a kernel pcurve further than this from its contact is refused
+
+
+def _closed_chain(bk: Any, shape: Any, index: int, faces: Sequence[Any], scale: float) -> list[int] | None:
+    """The indices (in ``bk.edges(shape)``) of the connected chain of edges shared by ``faces``
+    through edge ``index`` (their ends matched to 1e-9 of the model size), when it is closed (every
+    end met twice: one closed edge, or a closed curve cut at seams into several edges); else None."""
+    all_edges = bk.edges(shape)
+    own = [bk.edges(f) for f in faces]
+    shared = [i for i, e in enumerate(all_edges) if all(any(bk.is_same(e, g) for g in es) for es in own)]
+    ends = {i: (bk.edge_info(all_edges[i])["first"], bk.edge_info(all_edges[i])["last"]) for i in shared}
+    tol = 1e-9 * scale
+    chain, todo = [index], [index]
+    while todo:
+        i = todo.pop()
+        for j in shared:
+            if j not in chain and any(np.linalg.norm(a - b) <= tol for a in ends[i] for b in ends[j]):
+                chain.append(j)
+                todo.append(j)
+    points = [p for i in chain for p in ends[i]]
+    for p in points:
+        if sum(float(np.linalg.norm(p - q)) <= tol for q in points) % 2:
+            return None
+    return sorted(chain)
+
+
+def _contact_gap(curve: NurbsCurve, quadric: Any, samples: int = 257) -> float:
+    """The largest distance of ``curve`` from ``quadric`` at ``samples`` parameters (the analytic
+    signed distance of the kernel quadric)."""
+    a, b = curve.domain
+    return float(np.max(np.abs(quadric.signed_distance(curve.evaluate(np.linspace(a, b, samples))))))
+
+
+def _contacts_on_faces(bk: Any, faces: Sequence[Any], quadrics: Sequence[Any], contacts: Sequence[Any],
+                       scale: float, samples: int = 48) -> bool:
+    """Whether the contact curves lie on their BRep faces (not beyond a boundary of the trimmed face) at
+    ``samples`` points, to four times their measured gap from the quadrics (at least 1e-9 of the model
+    size)."""
+    for face, q, c in zip(faces, quadrics, contacts):
+        tol = max(1e-9 * scale, 4.0 * _contact_gap(c, q))
+        if any(bk.distance(face, p) > tol for p in c.evaluate(np.linspace(*c.domain, samples, endpoint=False))):
+            return False
+    return True
+
+
+def _general_limit(bk: Any, shape: Any, faces: Sequence[Any], quadrics: Sequence[Any], radius: float,
+                   sides: Any, bounds: Any, near: np.ndarray, chain_edges: Sequence[Any], scale: float) -> float:
+    """The largest radius below ``radius`` whose contacts stay on the faces: the root of the margin
+    g(r) = min over the contact points of (their distance to the face's other boundary edges when on
+    the face, minus their distance to the face when off it), continuous in r and zero where a contact
+    first reaches a boundary; by Brent's method (scipy.optimize.brentq, to 1e-10 relative; the root is
+    as accurate as OCC's distances near an edge, ~1e-7: 2 - 7e-8 where the exact limit is 2).  Each r is
+    traced by the kernel (:func:`kernel.offset_intersection.trace_offset_intersection` of the offsets,
+    near the edge), the contacts are the feet of the ball centres on the quadrics, and the smallest
+    margin is refined between its traced neighbours (three rounds of 16 centres projected onto the
+    offsets' intersection), so it is not limited by the trace's spacing.  0 when no smaller radius
+    has a positive margin, or when the traced contacts at ``radius`` are on the faces (no bracket)."""
+    from scipy.optimize import brentq
+
+    from kernel.offset_intersection import project_to_intersection, trace_offset_intersection
+
+    def boundary(face: Any) -> Any:
+        # the face's other edges, seams (one face) and the chain excluded; None when there are none
+        edges = [e for e in bk.edges(face) if not _in(bk, e, chain_edges) and len(bk.edge_faces(shape, e)) == 2]
+        return bk.compound(edges) if edges else None
+
+    rims = [boundary(f) for f in faces]
+    tol = 1e-12 * scale   # a foot is on the quadric to rounding: off the face when further than this
+    seeds: list = [None]
+
+    def margin_of(m: np.ndarray) -> np.ndarray:
+        out = np.full(len(m), math.inf)
+        for face, rim, q in zip(faces, rims, quadrics):
+            for i, foot in enumerate(np.asarray(q.closest_point(m)[0], dtype=float).reshape(-1, 3)):
+                d = bk.distance(face, foot)
+                g = -d if d > tol else (math.inf if rim is None else bk.distance(rim, foot))
+                out[i] = min(out[i], g)
+        return out
+
+    def g(r: float) -> float:
+        try:
+            offsets = [q.offset(sd * r) for q, sd in zip(quadrics, sides)]
+            branches = trace_offset_intersection(offsets[0], offsets[1], bounds, near=near, seeds=seeds[0],
+                                                 max_turn=0.2)   # coarse: the refinement below does the rest
+        except (BlendSplineError, ValueError):
+            return -math.inf
+        branch = branches[0]
+        m = branch.points
+        seeds[0] = m
+        values = margin_of(m)
+        j = int(np.argmin(values))
+        best = float(values[j])
+        a = m[j - 1] if j > 0 or branch.closed else m[j]
+        b = m[(j + 1) % len(m)] if j + 1 < len(m) or branch.closed else m[j]
+        for _ in range(3):   # refine between the neighbours of the smallest margin
+            t = np.linspace(0.0, 1.0, 17)[:, None]
+            pts = np.where(t <= 0.5, a + 2 * t * (m[j] - a), m[j] + (2 * t - 1) * (b - m[j]))
+            pts, ok = project_to_intersection(offsets[0], offsets[1], pts)
+            pts = pts[ok]
+            if not len(pts):
+                break
+            vals = margin_of(pts)
+            k = int(np.argmin(vals))
+            best = min(best, float(vals[k]))
+            a, b, m, j = pts[max(k - 1, 0)], pts[min(k + 1, len(pts) - 1)], pts, k
+        return best
+
+    lo = 0.5 * radius
+    while g(lo) <= 0.0:
+        lo *= 0.5
+        if lo < 1e-6 * radius:
+            return 0.0
+    hi = radius
+    if g(hi) > 0.0:   # the fitted contacts are off, the traced ones not: no bracket
+        return 0.0
+    return float(brentq(g, lo, hi, xtol=1e-10 * radius, rtol=1e-10))
+
+
+def _reach(bk: Any, faces: Sequence[Any], radius: float, pt: np.ndarray) -> float:
+    """How far from a point of the edge the ball touching both faces near it can be: r / sin(psi / 2)
+    in a wedge of opening psi (from the faces' normals there), doubled for the faces' curvature."""
+    n0, n1 = (bk.face_normal(f, pt) for f in faces)
+    psi = math.pi - math.atan2(float(np.linalg.norm(np.cross(n0, n1))), float(n0 @ n1))
+    return 2.0 * radius / max(math.sin(0.5 * psi), 1e-6)
+
+
+def _spine_distance(bf: BlendFace, pt: np.ndarray, samples: int = 512) -> float:
+    """Distance of ``pt`` from the blend face's spine sampled at ``samples`` parameters, minus the
+    samples' spacing (a lower bound of the true distance)."""
+    a, b = bf.spine.domain
+    spine = bf.spine.evaluate(np.linspace(a, b, samples))
+    spacing = float(np.max(np.linalg.norm(np.diff(spine, axis=0), axis=1)))
+    return float(np.min(np.linalg.norm(spine - pt, axis=1))) - spacing
+
+
+def _same_spine(f: BlendFace, g: BlendFace, scale: float) -> bool:
+    """Whether two blend faces (from different kernel calls) have the same spine: its ends and middle
+    equal to 1e-9 of the model size."""
+    pts = [h.spine.evaluate(np.linspace(*h.spine.domain, 3)) for h in (f, g)]
+    return float(np.max(np.linalg.norm(pts[0] - pts[1], axis=1))) <= 1e-9 * scale
+
+
+def _pinched_pieces(bk: Any, faces: list, quadrics: list, radius: float, sides: tuple, bounds: Any,
+                    tolerance: float, chain_edges: list, blend: Any, name: str, kind: str, scale: float) -> list:
+    """The blend faces along a closed chain where the kernel's blend is cut into faces at points
+    where the two surfaces are tangent (the section shrinks to a point there: the equal tee): the
+    kernel's faces near each chain edge (one more kernel call for each chain edge no face found so
+    far runs along), kept when their contacts lie on the two BRep faces; they must cover the chain
+    and meet end to end at such points (both contacts there at one point)."""
+    candidates = list(blend.faces)
+
+    def along(f: BlendFace, pt: np.ndarray) -> bool:
+        return _spine_distance(f, pt) <= _reach(bk, faces, radius, pt)
+
+    kept: list = []
+    for e in chain_edges:
+        m = bk.edge_info(e)["mid"]
+        if any(along(f, m) for f in kept):
+            continue
+        if not any(along(f, m) for f in candidates):
+            try:
+                more = rolling_ball_blend(quadrics, radius, sides, bounds=bounds, near=m, tolerance=tolerance,
+                                          with_max_radius=False)
+            except BlendSplineError as exc:
+                raise UnsupportedError(f"{name}: the blend near {_fmt(m)}: {exc}") from None
+            candidates += list(more.faces)
+        kept += [f for f in candidates if along(f, m) and not any(_same_spine(f, g, scale) for g in kept)
+                 and _contacts_on_faces(bk, faces, quadrics, f.contacts, scale)]
+        if not any(along(f, m) for f in kept):
+            raise UnsupportedError(f"{name}: no face of the {kind} blend with its contacts on the two faces runs "
+                                   f"along the edge at {_fmt(m)}")
+    ends = []
+    for f in kept:
+        for c0, c1 in zip(*(c.evaluate(np.array(c.domain)) for c in f.contacts)):
+            if np.linalg.norm(c0 - c1) > 1e-6 * scale:
+                raise UnsupportedError(f"{name}: the {kind} blend ends at {_fmt(c0)} inside the faces (not at a "
+                                       "point where they are tangent): such ends are not handled yet")
+            ends.append(c0)
+    for pt in ends:
+        if sum(float(np.linalg.norm(pt - q)) <= 1e-6 * scale for q in ends) != 2:
+            raise UnsupportedError(f"{name}: the faces of the {kind} blend do not meet end to end at {_fmt(pt)}")
+    return kept
+
+
+def _plan_general(bk: Any, shape: Any, index: int, name: str, radius: float, info: dict, faces: list,
+                  quadrics: list, convex: bool, sides: tuple, blend: Any, bf: BlendFace, bounds: Any,
+                  tolerance: float, scale: float) -> _Plan:
+    """A blend that is no analytic cylinder or torus (module docstring, step 4b): an exact rational
+    pipe (``bf.exact``) or a fitted, certified NURBS.  Only along closed chains so far: the edge
+    must be one closed chain of edges between the two faces (a closed edge, or one cut at seams),
+    the blend one closed face, or faces meeting end to end where the two surfaces are tangent
+    (:func:`_pinched_pieces`; one plan for each, the others in ``siblings``), its kernel pcurves
+    within ``_PCURVE_LIMIT`` of its contacts, and the contacts on the two faces (else
+    RadiusTooLargeError with the largest radius for which they are)."""
+    kind = "exact pipe" if bf.exact else "fitted"
+    chain = _closed_chain(bk, shape, index, faces, scale)
+    if chain is None:
+        raise UnsupportedError(f"{name}: an open edge with {'an' if bf.exact else 'a'} {kind} blend (blend ends "
+                               "on a face are not handled yet for such blends)")
+    all_edges = bk.edges(shape)
+    chain_edges = [all_edges[i] for i in chain]
+    if bf.closed:
+        for e in chain_edges:   # the closed blend found near the edge runs along the whole chain
+            for pt in (bk.edge_info(e)["first"], bk.edge_info(e)["mid"]):
+                if _spine_distance(bf, pt) > _reach(bk, faces, radius, pt):
+                    raise UnsupportedError(f"{name}: the {kind} blend the kernel found near it does not run "
+                                           f"along it at {_fmt(pt)}")
+        if not _contacts_on_faces(bk, faces, quadrics, bf.contacts, scale):
+            limit = _general_limit(bk, shape, faces, quadrics, radius, sides, bounds, info["mid"], chain_edges,
+                                   scale)
+            if not limit > 0.0:
+                raise UnsupportedError(f"{name}: the {kind} blend's contacts run off the faces next to the edge "
+                                       "(the largest radius for which they do not was not found)")
+            raise RadiusTooLargeError(
+                f"{name}: radius {radius:g} is too large (the blend's contact runs off a face next to the edge); "
+                f"the largest feasible radius is {limit:.7g}", limit=limit)
+        pieces = [bf]
+    else:
+        pieces = _pinched_pieces(bk, faces, quadrics, radius, sides, bounds, tolerance, chain_edges, blend, name,
+                                 kind, scale)
+    for f in pieces:
+        if f.pcurves is None or max(f.pcurve_deviation) > _PCURVE_LIMIT:
+            raise UnsupportedError(f"{name}: the kernel's pcurves of the {kind} blend's contacts are "
+                                   f"{max(f.pcurve_deviation or (math.inf,)):.3g} from the contacts, more than "
+                                   f"the {_PCURVE_LIMIT:g} an edge tolerance of {EDGE_TOLERANCE:g} allows")
+    plans = [_Plan(index, name, radius, dict(info, closed=True), faces, quadrics, convex, sides, f, kind)
+             for f in pieces]
+    for p in plans:
+        p.chain, p.certificate = tuple(chain), blend.certificate
+    plans[0].chain_edges, plans[0].siblings = chain_edges, plans[1:]
+    for p in plans[1:]:
+        p.part_of = plans[0]
+    return plans[0]
+
+
+def _general_blend_face(bk: Any, p: _Plan, scale: float) -> Any:
+    """The face of a pipe or fitted blend: the kernel NURBS over its whole domain.  Checked: one of its
+    boundary edges lies on each quadric, to four times the contact's measured gap (a fitted contact is
+    within ~1e-9 of its quadric, an exact one to rounding; a pinched end's degenerate edges skipped)."""
+    face = bk.face_from_surface(p.bf.surface)
+    for q, c in zip(p.quadrics, p.bf.contacts):
+        tol = max(1e-12 * scale, 4.0 * _contact_gap(c, q))
+        found = 0
+        for e in bk.edges(face):
+            try:
+                info = bk.edge_info(e)
+            except NotImplementedError:   # FreeCAD's tangentAt on a degenerate edge
+                continue
+            if info["length"] > 1e-9 * scale and all(
+                    abs(float(q.signed_distance(info[k]))) <= tol for k in ("first", "mid", "last")):
+                found += 1
+        if found != 1:
+            raise UnsupportedError(f"{p.name}: the {p.kind} blend face has {found} boundary edges on its {q.kind} "
+                                   f"face (to {tol:.3g}), not one")
+    return face
+
+
+def _contact_edges(bk: Any, p: _Plan, face: Any, q: Any, scale: float) -> list:
+    """The edges along which ``face`` (one of ``p``'s two faces, quadric ``q``) is split: the blend
+    face's own boundary edge on it for an analytic blend (module docstring, step 4); for a pipe or a
+    fitted blend the kernel's contact curve as an edge on the face with the kernel's pcurve (not
+    re-projected: OCC's splitter keeps a pcurve the edge already has on the face's surface)."""
+    if p.bf.analytic is not None:
+        return _edges_on(bk, p.blend_face, q, scale)
+    k = next(i for i, f in enumerate(p.faces) if bk.is_same(face, f))
+    try:
+        return [bk.edge_on_face(face, p.bf.pcurves[k], p.bf.contacts[k])]
+    except BadInputError as exc:
+        raise UnsupportedError(f"{p.name}: the blend's contact on its {q.kind} face: {exc}") from None
+
+
+def _in_chain(plans: Sequence[_Plan], index: int, radius: float, name: str) -> bool:
+    """Whether edge ``index`` is in the chain of a blend planned already (blended with it as one);
+    BadInputError when it asks for another radius."""
+    for p in plans:
+        if index in p.chain:
+            if abs(radius - p.radius) > 1e-12 * p.radius:
+                raise BadInputError(f"{name} and {p.name} are one closed chain, blended as one: they need one "
+                                    f"radius, got {radius:g} and {p.radius:g}")
+            return True
+    return False
+
+
+def _members(p: _Plan, names: dict) -> list[int]:
+    """The requested edges (keys of ``names``) a plan blends: its edge and the rest of its chain."""
+    return [] if p.part_of is not None else [i for i in (p.chain or (p.index,)) if i in names]
+
+
+def _on_chain(bk: Any, piece: Any, plans: Sequence[_Plan], scale: float) -> bool:
+    """Whether a piece of a split face has an edge on a chain that a pipe or fitted blend replaces
+    (the pieces between the contact curve and the old edge; a seam may cut them into several)."""
+    chain = [e for p in plans for e in p.chain_edges]
+    if not chain:
+        return False
+    for e in bk.edges(piece):
+        try:
+            m = bk.edge_info(e)["mid"]
+        except NotImplementedError:   # FreeCAD's tangentAt on a degenerate edge (a sphere's pole)
+            continue
+        if min(bk.distance(c, m) for c in chain) <= 1e-9 * scale:
+            return True
+    return False
+
+
 # --------------------------------------------------------------------------- entry points
 
 
@@ -592,8 +937,10 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     """Blend ``edges`` of ``shape`` with ``radius`` (one, or one per edge); the full record.
 
     ``edges``: backend edge objects of ``shape``, or ``{"near": [x, y, z]}`` (the edge passing
-    nearest the point), or a list of them.  ``fallback="occ"``: edges the exact construction does
-    not support (UnsupportedError) go to OCC's ``BRepFilletAPI_MakeFillet`` and are listed in
+    nearest the point), or a list of them; a closed chain of edges between the same two faces whose
+    blend is a pipe or fitted (a closed curve cut at seams) is blended as one, whichever of its
+    edges are asked for, with one radius.  ``fallback="occ"``: edges the construction does not
+    support (UnsupportedError) go to OCC's ``BRepFilletAPI_MakeFillet`` and are listed in
     ``fallback_edges``.  Errors: :class:`UnsupportedError` (naming the edge, its index and
     geometry), :class:`RadiusTooLargeError` (with ``limit``), :class:`BadInputError`.
     """
@@ -609,8 +956,11 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     scale = _scale_of(bk, native)
     plans, fallbacks, records = [], [], {}
     for (idx, _), r in zip(specs, radii):
+        if _in_chain(plans, idx, r, names[idx]):
+            continue
         try:
-            plans.append(_plan_edge(bk, native, all_edges[idx], idx, names[idx], r, tolerance, scale))
+            plan = _plan_edge(bk, native, all_edges[idx], idx, names[idx], r, tolerance, scale)
+            plans += [plan] + plan.siblings
         except UnsupportedError:
             if fallback != "occ":
                 raise
@@ -623,10 +973,11 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
         except UnsupportedError:
             if fallback != "occ":
                 raise
-            fallbacks = sorted(fallbacks + [(p.index, p.radius) for p in plans])
+            fallbacks = sorted(fallbacks + [(i, p.radius) for p in plans for i in _members(p, names)])
             plans, current = [], native
     for p in plans:
-        records[p.index] = EdgeBlend(p.index, p.name, p.radius, p.kind, p.convex, p.sides)
+        for i in _members(p, names):
+            records[i] = EdgeBlend(i, names[i], p.radius, p.kind, p.convex, p.sides, p.certificate)
     mids = dict(specs)
     for idx, r in fallbacks:   # OCC's fillet on the edges we do not build, found again by their midpoints
         current = bk.occ_fillet(current, [_edge_at(bk, current, mids[idx])], r)

@@ -20,9 +20,10 @@ from typing import Any, Callable
 import numpy as np
 
 from kernel.errors import UnsupportedError
+from kernel.nurbs import NurbsCurve
 from kernel.quadrics import Cone, Cylinder, Frame, Plane, Sphere, Torus
 
-__all__ = ["frame_of_quadric", "quadric_from_evaluator"]
+__all__ = ["frame_of_quadric", "quadric_from_evaluator", "pcurve_to_native_cone"]
 
 Evaluator = Callable[[float, float], np.ndarray]
 
@@ -90,3 +91,14 @@ def quadric_from_evaluator(kind: str, S: Evaluator, **params: float) -> Any:
         cone, _ = Cone.from_occ(Frame.from_axes(loc, x, y, z), a, r0)
         return cone
     raise UnsupportedError(f"{kind} is not a natural quadric (plane, sphere, cylinder, cone, torus)")
+
+
+def pcurve_to_native_cone(pcurve: NurbsCurve, semi_angle: float, ref_radius: float) -> NurbsCurve:
+    """A pcurve in the (u, v) of the kernel cone recognised from OCC's cone (``quadric_from_evaluator``)
+    in OCC's own (u, v): u is the same, the kernel's v is ``k v_occ + c`` (``Cone.from_occ``), so
+    ``v_occ = k (v - c)`` (k = +-1), an affine map of the poles (exact; weights unchanged).  For the
+    other quadrics the two parametrisations are the same and a pcurve needs no map."""
+    _, (k, c) = Cone.from_occ(Frame((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), semi_angle, ref_radius)
+    poles = np.array(pcurve.poles, dtype=float)
+    poles[:, 1] = k * (poles[:, 1] - c)
+    return NurbsCurve(pcurve.degree, pcurve.knots, pcurve.mults, poles, pcurve.weights, pcurve.periodic)

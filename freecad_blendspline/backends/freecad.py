@@ -19,7 +19,7 @@ from kernel.nurbs import NurbsCurve, NurbsSurface
 
 from . import FaceInfo
 from ._boundary import prepare_loops
-from ._quadric_map import frame_of_quadric, quadric_from_evaluator
+from ._quadric_map import frame_of_quadric, pcurve_to_native_cone, quadric_from_evaluator
 
 __all__ = ["FreeCADBackend", "import_freecad", "FREECAD_LIB_CANDIDATES"]
 
@@ -216,6 +216,36 @@ class FreeCADBackend:
         if not face.isValid():
             raise BadInputError("the boundary does not make a valid face (BRepCheck_Analyzer)")
         return face
+
+    def edge_on_face(self, face, pcurve: NurbsCurve, curve: NurbsCurve, samples: int = 64):
+        """An edge on ``face`` along ``pcurve`` (2-D kernel NURBS in the (u, v) of the face's kernel
+        quadric; a cone's v mapped by :func:`._quadric_map.pcurve_to_native_cone`), following the 3D
+        kernel curve ``curve`` (the same parameter), as the OCP backend's, with two differences that
+        FreeCAD 0.20's API imposes: the 3D curve is OCC's approximation of S(pcurve)
+        (``Curve2d.toShape(face)``; a given 3D curve cannot be attached), and ``toShape(face)`` builds
+        on the face's unlocated surface, so for a located face (a moved shape) the edge is built on the
+        located copy ``face.Surface`` instead, where OCC's splitter does not find the pcurve and
+        projects the edge itself.  Tolerance: twice the largest distance from ``curve`` at ``samples``
+        parameters (at least 1e-7); BadInputError above 1e-6."""
+        if type(face.Surface).__name__ == "Cone":
+            pcurve = pcurve_to_native_cone(pcurve, _cone_semi_angle(face.Surface), face.Surface.Radius)
+        native = self.pcurve_to_native(pcurve)
+        t = np.linspace(pcurve.domain[0], pcurve.domain[1], samples)
+        want = curve.evaluate(t)
+        try:
+            for support in (face, face.Surface):
+                edge = native.toShape(support)
+                got = np.array([tuple(edge.valueAt(float(x))) for x in t])
+                dev = float(np.max(np.linalg.norm(got - want, axis=1)))
+                if dev <= 1e-6:
+                    break
+            else:
+                raise BadInputError(f"the pcurve on the face is {dev:.3g} from the 3D curve")
+        except Part.OCCError as exc:
+            raise BadInputError(f"FreeCAD could not make an edge on the face: {exc}") from None
+        if 2.0 * dev > edge.Tolerance:
+            edge.fixTolerance(2.0 * dev)
+        return edge
 
     def area(self, shape) -> float:
         """FreeCAD's ``Shape.Area``: OCC's default Gauss rule (no precision argument), which is

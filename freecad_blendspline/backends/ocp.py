@@ -38,7 +38,7 @@ from kernel.nurbs import NurbsCurve, NurbsSurface
 
 from . import FaceInfo
 from ._boundary import prepare_loops
-from ._quadric_map import frame_of_quadric, quadric_from_evaluator
+from ._quadric_map import frame_of_quadric, pcurve_to_native_cone, quadric_from_evaluator
 
 __all__ = ["OcpBackend"]
 
@@ -243,6 +243,40 @@ class OcpBackend:
         if not BRepCheck_Analyzer(face).IsValid():
             raise BadInputError("the boundary does not make a valid face (BRepCheck_Analyzer)")
         return face
+
+    def edge_on_face(self, face: Any, pcurve: NurbsCurve, curve: NurbsCurve, samples: int = 64) -> Any:
+        """The edge of the 3D kernel curve ``curve`` on ``face``, with ``pcurve`` (a 2-D kernel NURBS in
+        the same parameter, in the (u, v) of the face's kernel quadric ``face_info(face)["quadric"]``;
+        a cone's v mapped onto OCC's by :func:`._quadric_map.pcurve_to_native_cone`) as its curve on
+        the face's own surface handle and location, so OCC's splitter keeps it instead of projecting
+        the edge.  Tolerance: twice the largest |C(t) - S(pcurve(t))| at ``samples`` parameters, by
+        OCC's evaluation (at least 1e-7, Precision::Confusion); BadInputError above 1e-6 (the pcurve
+        does not map onto the curve)."""
+        from OCP.BRepAdaptor import BRepAdaptor_Curve
+        from OCP.TopLoc import TopLoc_Location
+        a, b = curve.domain
+        if abs(a - pcurve.domain[0]) > 1e-12 or abs(b - pcurve.domain[1]) > 1e-12:
+            raise BadInputError(f"the 3D curve's domain {curve.domain} is not the pcurve's {pcurve.domain}")
+        face = TopoDS.Face_s(face)
+        loc = TopLoc_Location()
+        surf = BRep_Tool.Surface_s(face, loc)
+        adaptor = BRepAdaptor_Surface(face, False)
+        if adaptor.GetType() == GeomAbs_Cone:
+            cone = adaptor.Cone()
+            pcurve = pcurve_to_native_cone(pcurve, cone.SemiAngle(), cone.RefRadius())
+        maker = BRepBuilderAPI_MakeEdge(self.curve_to_native(curve))
+        if not maker.IsDone():
+            raise BadInputError(f"OCC could not make an edge from the curve (error {maker.Error()})")
+        edge = maker.Edge()
+        builder = BRep_Builder()
+        builder.UpdateEdge(edge, self.pcurve_to_native(pcurve), surf, loc, 1e-7)
+        on_curve, on_face = BRepAdaptor_Curve(edge), BRepAdaptor_Curve(edge, face)
+        t = np.linspace(on_curve.FirstParameter(), on_curve.LastParameter(), samples)
+        dev = max(on_curve.Value(float(x)).Distance(on_face.Value(float(x))) for x in t)
+        if dev > 1e-6:
+            raise BadInputError(f"the pcurve on the face is {dev:.3g} from the 3D curve")
+        builder.UpdateEdge(edge, max(1e-7, 2.0 * dev))
+        return edge
 
     def area(self, shape: Any, eps: float = 1e-12) -> float:
         """Surface area by OCC's adaptive integration (``BRepGProp::SurfaceProperties`` with a
