@@ -171,6 +171,7 @@ class CallResult:
     groups: list
     seconds: float
     records: list = field(default_factory=list)   # EdgeBlend per edge (ours), in the call's edge order
+    corners: list = field(default_factory=list)   # CornerRecord per corner built (ours)
     error: str | None = None
     valid: bool | None = None
     solids: int | None = None
@@ -235,7 +236,8 @@ def blend_part(part: Any, groups: Sequence[dp.Group], backend: str = "ocp",
                                    f"{type(exc).__name__}: {exc}") from exc
             seconds = time.perf_counter() - t0
             current = res.shape
-            results.append(CallResult(name, members, seconds, list(res.edges), valid=bool(res.valid), solids=1))
+            results.append(CallResult(name, members, seconds, list(res.edges), list(getattr(res, "corners", ())),
+                                      valid=bool(res.valid), solids=1))
         return transfer.from_native(current), results
     finally:
         transfer.close()
@@ -306,8 +308,16 @@ def _certificate(record: Any, exact: bool, kind: str, measured: float | None, sa
             "source": "demo"}
 
 
+def _corner_record(call: CallResult, el: Element) -> Any:
+    """blend_solid's record of the corner at the element's vertex, if it reports corners."""
+    near = [c for c in call.corners if np.linalg.norm(np.asarray(c.vertex) - el.point) <= 1e-6]
+    return near[0] if near else None
+
+
 def _our_kind(el: Element, record: Any, matches: Sequence[FaceMatch]) -> tuple[str, bool]:
     analytic = all(m.kind in ("plane", "cylinder", "cone", "sphere", "torus") for m in matches)
+    if el.corner and record is not None:   # blend_solid's CornerRecord
+        return f"{record.method} corner ({_kinds_text(matches)})", bool(record.exact)
     if el.corner:
         if matches and all(m.kind == "sphere" for m in matches):
             return "sphere corner", True
@@ -351,7 +361,7 @@ def measure(bk: Any, part: Any, ours: Any, our_calls: Sequence[CallResult], occ:
             if el.group.name in active:
                 call = by_call[el.group.call_name]
                 matches = ours_by_label[el.label]
-                record = None
+                record = _corner_record(call, el) if el.corner else None
                 if not el.corner:
                     edges = _call_edges(call.groups)
                     record = call.records[[e.label for e in edges].index(el.label)]
@@ -575,11 +585,14 @@ def write_report_md(path: str, summary: dict, rows: Sequence[dict], deviation: d
         fh.write("\n".join(lines) + "\n")
 
 
-def _face_classes(bk: Any, shape: Any, blend: Sequence[Any]) -> list[str]:
+def _face_classes(bk: Any, shape: Any, blend: Sequence[Any], exact_faces: Sequence[Any] = ()) -> list[str]:
+    """Per face of ``shape``: "exact" for a blend face of an exact blend (``exact_faces``, from the
+    records; an analytic face otherwise), "fitted" for the other blend faces, else "part"."""
     out = []
     for f in bk.faces(shape):
         if any(f.IsSame(b) for b in blend):
-            out.append("exact" if bk.face_info(f)["surface"] != "bspline" else "fitted")
+            exact = any(f.IsSame(e) for e in exact_faces) or bk.face_info(f)["surface"] != "bspline"
+            out.append("exact" if exact else "fitted")
         else:
             out.append("part")
     return out
@@ -644,7 +657,9 @@ def run_demo(out_dir: str = "out", backend: str = "ocp", pending: tuple[str, ...
 
     for picture in track(("part.png", "deviation.png"), "pictures"):
         if picture == "part.png":
-            n_tri = render_part(back, _face_classes(bk, back, extra["our_faces"]), paths["part.png"],
+            exact_faces = [m.face for row in rows if row.get("ours", {}).get("exact")
+                           for m in extra["ours"].get(row["blend"], [])]
+            n_tri = render_part(back, _face_classes(bk, back, extra["our_faces"], exact_faces), paths["part.png"],
                                 "freecad-blendspline demo: plate, boss, cone, sphere cap, pipe tee and box corners",
                                 note=("pending, not blended yet: " + ", ".join(g.name for g in waiting))
                                 if waiting else "")

@@ -135,7 +135,7 @@ GROUPS: tuple[Group, ...] = (
 
 # groups built into the part but not blended yet: they need the fitted closed blends and the
 # unequal-radius corners of freecad_blendspline.solid (not merged yet); the lead empties this
-PENDING: tuple[str, ...] = ("pipe tee",)
+PENDING: tuple[str, ...] = ()
 
 
 def _check_declaration() -> None:

@@ -113,7 +113,7 @@ from kernel.rolling_ball import BlendFace, rolling_ball_blend
 
 from .backends import get_backend
 
-__all__ = ["blend_edges", "blend_solid", "SolidBlend", "EdgeBlend", "describe_edge", "EDGE_TOLERANCE"]
+__all__ = ["blend_edges", "blend_solid", "SolidBlend", "EdgeBlend", "CornerRecord", "describe_edge", "EDGE_TOLERANCE"]
 
 EDGE_TOLERANCE = 1e-6  # the largest edge tolerance accepted in a result (issue 7)
 _SEW_TOLERANCE = 1e-6
@@ -134,10 +134,34 @@ class EdgeBlend:
     ball_side: tuple[int, int] | None = None
     certificate: Any = None
 
+    @property
+    def exact(self) -> bool | None:
+        """True for an exact blend (analytic cylinder or torus, exact rational pipe), False for a fitted
+        one, None for OCC's fallback (OCC certifies nothing)."""
+        if self.kind == "occ fallback":
+            return None
+        return self.kind.startswith("exact")
+
+
+@dataclass(frozen=True)
+class CornerRecord:
+    """A corner where three blended edges meet: the vertex, the input edge indices (``edges``) with
+    their ``radii``, ``method`` ("sphere", "torus" or "spherical", kernel.corner), whether every corner
+    face is an exact rational patch, the kernel's certificate (None for the sphere octant built here,
+    exact by construction), and the poles of its corner faces."""
+
+    vertex: tuple[float, float, float]
+    edges: tuple[int, ...]
+    radii: tuple[float, ...]
+    method: str
+    exact: bool
+    certificate: Any = None
+    poles: int = 0
+
 
 @dataclass(frozen=True)
 class SolidBlend:
-    """The blended solid (same kind as the input) with its checks and a record per edge."""
+    """The blended solid (same kind as the input) with its checks, a record per edge and per corner."""
 
     shape: Any
     edges: tuple[EdgeBlend, ...]
@@ -145,6 +169,7 @@ class SolidBlend:
     volume: float
     max_tolerance: float
     fallback_edges: tuple[int, ...] = field(default=())
+    corners: tuple[CornerRecord, ...] = field(default=())
 
 
 # --------------------------------------------------------------------------- input handling
@@ -724,8 +749,10 @@ def _end_section(bk: Any, arc: Any, vertex: np.ndarray, name: str) -> Any:
         raise UnsupportedError(f"{name}: the fillet's end section at {_fmt(vertex)}: {exc}") from None
 
 
-def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: float | None = None) -> Any:
-    """The new solid: blend faces, corner faces, the split adjacent faces and end caps, sewn."""
+def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: float | None = None,
+           corners_out: list | None = None) -> Any:
+    """The new solid: blend faces, corner faces, the split adjacent faces and end caps, sewn; the
+    corners built are appended to ``corners_out``."""
     tol_pt = 1e-9 * scale
     # the ends of the open edges, grouped by vertex
     ends: list[tuple[np.ndarray, list]] = []
@@ -763,6 +790,8 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: f
             caps.append((cap[0], p, cq, vertex))
         elif len(group) == 3:
             vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback)
+            if corners_out is not None:
+                corners_out.append(vc)
             for (p, k), c, far in zip(group, vc.cuts, vc.reach):
                 cyl = p.bf.analytic
                 rel = c - cyl.frame.origin
@@ -1231,18 +1260,20 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
                 raise
             fallbacks.append((idx, r))
     current = native
+    built_corners: list = []
     if plans:
         try:
-            current = _build(bk, native, plans, scale, setback)
+            current = _build(bk, native, plans, scale, setback, built_corners)
             _check(bk, current, ", ".join(p.name for p in plans))
         except UnsupportedError:
             if fallback != "occ":
                 raise
             fallbacks = sorted(fallbacks + [(i, p.radius) for p in plans for i in _members(p, names)])
-            plans, current = [], native
+            plans, current, built_corners = [], native, []
     for p in plans:
         for i in _members(p, names):
             records[i] = EdgeBlend(i, names[i], p.radius, p.kind, p.convex, p.sides, p.certificate)
+    corners = tuple(_corner_record(vc) for vc in built_corners)
     mids = dict(specs)
     for idx, r in fallbacks:   # OCC's fillet on the edges we do not build, found again by their midpoints
         current = bk.occ_fillet(current, [_edge_at(bk, current, mids[idx])], r)
@@ -1254,7 +1285,18 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     else:
         vol, tol = _check(bk, current, "the blended solid")
     return SolidBlend(rewrap(current), tuple(records[i] for i, _ in specs), True, vol, tol,
-                      tuple(i for i, _ in fallbacks))
+                      tuple(i for i, _ in fallbacks), corners)
+
+
+def _corner_record(vc: "_VertexCorner") -> CornerRecord:
+    vertex = tuple(float(x) for x in vc.vertex)
+    edges = tuple(p.index for p in vc.plans)
+    radii = tuple(float(p.radius) for p in vc.plans)
+    if vc.blend is None:   # the equal-radius sphere octant: exact by construction, 3 x 3 poles
+        return CornerRecord(vertex, edges, radii, "sphere", True, None, 9)
+    cb = vc.blend
+    return CornerRecord(vertex, edges, radii, cb.method, all(f.exact for f in cb.corner_faces), cb.certificate,
+                        cb.corner_poles)
 
 
 def blend_edges(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, backend: Any = None,

@@ -206,7 +206,16 @@ def test_step_has_the_expected_blend_faces(ocp, measured):
         assert faces, f"{el.label}: no face of demo.step fits its envelope"
         want += 1
         if el.expect in expected_kind:
-            assert {_kind(ocp, f) for f, _ in faces} == {expected_kind[el.expect]}, el.label
+            for f, _ in faces:
+                kind = _kind(ocp, f)
+                if kind == "bspline" and el.expect in ("exact cylinder", "sphere corner"):
+                    # joined to a spherical corner, the cylinders and sphere octants are written as their
+                    # exact rational NURBS (solid.py: symmetric arcs, so the edges stay at 1e-7): rational,
+                    # of degree at most 2 in each direction
+                    nurbs = ocp.face_info(f)["nurbs"]
+                    assert nurbs is not None and nurbs.weights is not None and max(nurbs.degree) <= 2, el.label
+                else:
+                    assert kind == expected_kind[el.expect], (el.label, kind)
             checked += 1
     assert checked == want > 0
 
@@ -270,19 +279,6 @@ def test_blends_are_tangent_to_their_faces(ocp, part, step, measured):
     for face, _, _ in others:
         r = min(min(c.radii) for c in unequal) if unequal else 1.0
         assert _g1_deg(ocp, step, face, lambda f: any(b.IsSame(f) for b in blend)) <= _g1_limit_deg(ocp, face, r)
-
-
-def test_pending_groups_are_built_but_not_blended(ocp, step):
-    """The pending groups' edges are still sharp edges of demo.step, between the two faces the part
-    gave them (two quadrics meeting at an angle)."""
-    if not dp.PENDING:
-        pytest.skip("nothing is pending: every declared blend is in demo.step")
-    for g in dp.pending_groups():
-        for e in g.edges:
-            edge = _nearest_edge(ocp, step, e.near)
-            assert ocp.distance(edge, e.near) < 1e-7, e.label
-            n = [ocp.face_normal(f, e.near) for f in ocp.edge_faces(step, edge)]
-            assert len(n) == 2 and abs(float(n[0] @ n[1])) < 0.99, e.label
 
 
 def test_report_lists_every_blend_and_the_pending_groups(demo):

@@ -560,3 +560,23 @@ def test_mitre_next_to_a_spherical_corner_is_not_handled_yet(backend):
              {"near": [0.0, 4.0, 6.0]}, {"near": [0.0, 0.0, 3.0]}]
     with pytest.raises(UnsupportedError, match="mitre"):
         blend_solid(box, specs, [1.0, 1.0, 1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("radii, method", [((2.0, 2.0, 2.0), "sphere"), ((1.0, 3.0, 1.0), "torus"),
+                                           ((1.0, 2.0, 3.0), "spherical")])
+def test_corner_records(backend, radii, method):
+    """The record of each corner: its vertex, the three edges and radii, the construction, exactness and
+    (kernel corners) the kernel's certificate with its boundary gap."""
+    box = make_box(backend, DIMS)
+    result = blend_solid(box, corner_edges(DIMS), list(radii))
+    assert len(result.corners) == 1
+    rec = result.corners[0]
+    assert rec.method == method and rec.exact
+    assert rec.vertex == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+    assert sorted(rec.edges) == sorted(e.index for e in result.edges)
+    by_index = {e.index: e.radius for e in result.edges}
+    assert [by_index[i] for i in rec.edges] == list(rec.radii)
+    assert rec.poles >= 9
+    if method != "sphere":
+        assert rec.certificate.exact and rec.certificate.bound == 0.0 and rec.certificate.measured <= 1e-7
+    assert all(e.exact for e in result.edges)
