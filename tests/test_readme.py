@@ -44,9 +44,12 @@ def test_readme_python_examples_run(tmp_path):
     for k, text in enumerate(blocks):
         path = tmp_path / f"readme_{k}.py"
         path.write_text(text)
+        # FreeCAD's lib folder too (tests/conftest.py found it and exported FREECAD_LIB), as for a FreeCAD user
+        path_dirs = [ROOT] + [os.environ["FREECAD_LIB"]] * ("import FreeCAD" in text)
         proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True,
-                              timeout=300, env={**os.environ, "PYTHONPATH": ROOT})
+                              timeout=300, env={**os.environ, "PYTHONPATH": os.pathsep.join(path_dirs)})
         assert proc.returncode == 0, (text, proc.stderr)
+    assert any("import FreeCAD" in b for b in blocks) and any("build123d" in b for b in blocks)
 
 
 def test_readme_check_command_runs(tmp_path):
