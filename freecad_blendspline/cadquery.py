@@ -7,8 +7,9 @@ blended by
 :func:`freecad_blendspline.solid.blend_solid` (exact blends; ``fallback="occ"`` hands unsupported edges
 to OCC's fillet) and a new Workplane holding the blended solid is returned, as cadquery's own ``fillet``
 does.  For scripts without a Workplane: :func:`rolling_ball` on a ``cq.Solid`` or a build123d
-``Solid``/``Part`` (the same kind comes back), and :func:`erbs_face` giving a ``cq.Face`` or build123d
-``Face`` of the certified NURBS of an ERBS surface.  STEP export (cadquery's ``exporters.export`` or
+``Solid``/``Part`` (the same kind comes back); ERBS helpers :func:`erbs_surface` (an ERBS of a face) and
+:func:`to_nurbs` / :func:`erbs_face` giving a ``cq.Face`` or build123d ``Face`` of the certified NURBS of
+an ERBS surface.  STEP export (cadquery's ``exporters.export`` or
 build123d's ``export_step``) keeps the rational surfaces.
 """
 
@@ -20,7 +21,7 @@ import cadquery as cq
 
 from .solid import SolidBlend, blend_solid
 
-__all__ = ["rolling_ball", "rolling_ball_record", "erbs_face"]
+__all__ = ["rolling_ball", "rolling_ball_record", "erbs_face", "erbs_surface", "to_nurbs"]
 
 
 def rolling_ball_record(solid: Any, edges: Sequence[Any], radius: float | Sequence[float], tolerance: float = 1e-6,
@@ -75,6 +76,38 @@ def _workplane_rolling_ball(self: cq.Workplane, radius: float, tolerance: float 
     result = rolling_ball(solids[0], edges, radius, tolerance, fallback,
                           _chain_setback(self) if setback is None else setback)
     return self.newObject([result])
+
+
+def erbs_surface(face: Any, knots_u: Any = None, knots_v: Any = None, degree: Any = (3, 3),
+                 bfunction: Any = None) -> Any:
+    """An ERBS surface (:class:`kernel.erbs.ErbsSurface`) of a ``cq.Face`` or build123d ``Face`` (or an OCP
+    ``TopoDS_Face``): the Hermite construction ``ErbsSurface.from_nurbs`` on the NURBS of the face's
+    surface (a B-spline face's own; a natural quadric's exact rational NURBS over the face's (u, v)
+    bounds, in OCC's parametrisation), local Bezier patches of ``degree``, knots by default the
+    NURBS's own."""
+    from kernel.erbs import ErbsSurface
+
+    from .backends import get_backend
+
+    from OCP.BRepTools import BRepTools
+
+    native = face.wrapped if hasattr(face, "wrapped") else face
+    info = get_backend("ocp").face_info(native)
+    nurbs = info["nurbs"]
+    if nurbs is None and info["quadric"] is not None:   # the quadric's exact NURBS in OCC's parametrisation
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(native)
+        nurbs = info["quadric"].to_nurbs((u0, u1), (v0, v1))
+    if nurbs is None:
+        raise ValueError(f"erbs_surface needs a B-spline or natural-quadric face, got a {info['surface']} face")
+    return ErbsSurface.from_nurbs(nurbs, knots_u, knots_v, degree, bfunction)
+
+
+def to_nurbs(erbs: Any, tolerance: float = 1e-8, world: str = "cadquery") -> tuple[Any, Any]:
+    """(``cq.Face`` or build123d ``Face`` (``world="build123d"``), certificate) of the certified NURBS of
+    an ERBS surface, or (edge, certificate) of an ERBS curve (:func:`freecad_blendspline.convert.to_nurbs`)."""
+    from .convert import to_nurbs as _to_nurbs
+
+    return _to_nurbs(erbs, tolerance, world=world)
 
 
 def erbs_face(erbs: Any, tolerance: float = 1e-8, world: str = "cadquery") -> tuple[Any, Any]:

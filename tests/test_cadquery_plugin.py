@@ -107,3 +107,34 @@ def test_workplane_corner_setback_chain():
     assert ocp.volume(wp.val().wrapped) == pytest.approx(math.prod(dims), rel=1e-12)   # the input is untouched
     with pytest.raises(ValueError, match="corner_setback"):
         wp.edges(sel).corner_setback(-1.0)
+
+
+@pytest.mark.parametrize("world", ["cadquery", "build123d"])
+def test_erbs_surface_and_to_nurbs_of_a_face(tmp_path, world):
+    """erbs_surface of a cylinder face, to_nurbs as a face of the caller's world: OCC's evaluation of the
+    face against the ERBS (its own evaluator) within the certificate's bound, the ERBS within the Hermite
+    construction's distance of the analytic cylinder, and the STEP keeps the rational NURBS."""
+    import numpy as np
+
+    face = cq.Workplane("XY").cylinder(6.0, 2.0).faces("not %PLANE").val()
+    u = np.linspace(0.0, 2.0 * math.pi, 13)   # 30 degree knot intervals, ends doubled (an open direction)
+    erbs = bscq.erbs_surface(face, knots_u=np.r_[u[0], u, u[-1]], degree=(3, 3))
+    nurbs_face, cert = bscq.to_nurbs(erbs, 1e-6, world=world)
+    assert cert.bound <= 1e-6 and nurbs_face.isValid() if world == "cadquery" else nurbs_face.is_valid
+    ocp = get_backend("ocp")
+    native = nurbs_face.wrapped
+    info = ocp.face_info(native)
+    assert info["surface"] == "bspline"
+    (ua, ub), (va, vb) = erbs.domain
+    rng = np.random.default_rng(5)
+    u, v = rng.uniform(ua, ub, 50), rng.uniform(va, vb, 50)
+    ref = erbs.evaluate(u, v)
+    got = ocp.evaluate_surface(ocp.surface_to_native(info["nurbs"]), u, v)
+    assert float(np.max(np.linalg.norm(got - ref, axis=-1))) <= cert.bound + 1e-10
+    # the ERBS of the exact cylinder NURBS stays near the cylinder of radius 2 about z (cubic Hermite
+    # local patches of a rational quarter-circle parametrisation at 30 degree knot intervals: ~1.4e-3)
+    assert float(np.max(np.abs(np.hypot(ref[:, 0], ref[:, 1]) - 2.0))) < 5e-3
+    path = tmp_path / "erbs.step"
+    ocp.write_step(native, str(path))
+    back = ocp.face_info(ocp.faces(ocp.read_step(str(path)))[0])["nurbs"]
+    assert back is not None and back.degree == info["nurbs"].degree
