@@ -112,6 +112,7 @@ from kernel.quadrics import Cylinder, Frame, Plane, Sphere, Torus
 from kernel.rolling_ball import BlendFace, rolling_ball_blend
 
 from .backends import get_backend
+from .progress import track
 
 __all__ = ["blend_edges", "blend_solid", "SolidBlend", "EdgeBlend", "CornerRecord", "describe_edge", "EDGE_TOLERANCE"]
 
@@ -1249,7 +1250,7 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     names = {i: describe_edge(bk, all_edges[i], i) for i, _ in specs}
     scale = _scale_of(bk, native)
     plans, fallbacks, records = [], [], {}
-    for (idx, _), r in zip(specs, radii):
+    for (idx, _), r in track(list(zip(specs, radii)), "blending edges"):
         if _in_chain(plans, idx, r, names[idx]):
             continue
         try:
