@@ -750,7 +750,51 @@ def _end_section(bk: Any, arc: Any, vertex: np.ndarray, name: str) -> Any:
         raise UnsupportedError(f"{name}: the fillet's end section at {_fmt(vertex)}: {exc}") from None
 
 
-def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: float | None = None,
+def _check_setback(setback: Any) -> Any:
+    """``setback``: None, one positive length for every corner, or a list of ``{"near": [x, y, z],
+    "setback": s}`` (the corner nearest each point gets its s, the others the kernel's default)."""
+    def length(x: Any, what: str) -> float:
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating)) or not math.isfinite(x) or x <= 0:
+            raise BadInputError(f"{what} must be a positive finite length, got {x!r}")
+        return float(x)
+
+    if setback is None:
+        return None
+    if isinstance(setback, (list, tuple)):
+        specs = []
+        for k, spec in enumerate(setback):
+            if not isinstance(spec, dict) or set(spec) != {"near", "setback"}:
+                raise BadInputError(f"setback spec {k} must be {{'near': [x, y, z], 'setback': s}}, got {spec!r}")
+            p = np.asarray(spec["near"], dtype=float).reshape(-1)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise BadInputError(f"setback spec {k}: 'near' must be three finite numbers, got {spec['near']!r}")
+            specs.append((p, length(spec["setback"], f"setback spec {k}: 'setback'")))
+        return specs
+    return length(setback, "setback (None, a length, or a list of {'near', 'setback'})")
+
+
+def _setbacks_at(vertices: Sequence[np.ndarray], setback: Any, scale: float):
+    """``vertex -> setback or None`` for the corners at ``vertices`` (:func:`_check_setback`'s forms)."""
+    if not isinstance(setback, list):
+        return lambda vertex: setback
+    if setback and not vertices:
+        raise BadInputError("setbacks were given per corner, but no three blended edges meet at a vertex")
+    chosen: dict[int, float] = {}
+    for k, (p, s) in enumerate(setback):
+        j = int(np.argmin([np.linalg.norm(v - p) for v in vertices]))
+        if j in chosen:
+            raise BadInputError(f"setback specs name the corner at {_fmt(vertices[j])} twice")
+        chosen[j] = s
+
+    def at(vertex: np.ndarray) -> float | None:
+        for j, s in chosen.items():
+            if np.linalg.norm(vertices[j] - vertex) <= 1e-9 * scale:
+                return s
+        return None
+    return at
+
+
+def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: Any = None,
            corners_out: list | None = None) -> Any:
     """The new solid: blend faces, corner faces, the split adjacent faces and end caps, sewn; the
     corners built are appended to ``corners_out``."""
@@ -768,6 +812,7 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: f
                     break
             else:
                 ends.append((pt, [(p, k)]))
+    setback_of = _setbacks_at([v for v, g in ends if len(g) == 3], setback, scale)
     caps: list[tuple[Any, _Plan, Any, np.ndarray]] = []   # (cap face, plan, cap plane, vertex)
     corners: list[Any] = []
     mitres: list[tuple[_Plan, Plane]] = []
@@ -790,7 +835,7 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: f
                 cyl.frame.z_dir @ cq.frame.z_dir)
             caps.append((cap[0], p, cq, vertex))
         elif len(group) == 3:
-            vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback)
+            vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback_of(vertex))
             if corners_out is not None:
                 corners_out.append(vc)
             for (p, k), c, far in zip(group, vc.cuts, vc.reach):
@@ -1222,7 +1267,7 @@ def _on_chain(bk: Any, piece: Any, plans: Sequence[_Plan], scale: float) -> bool
 
 
 def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, backend: Any = None,
-                fallback: str = "none", setback: float | None = None) -> SolidBlend:
+                fallback: str = "none", setback: Any = None) -> SolidBlend:
     """Blend ``edges`` of ``shape`` with ``radius`` (one, or one per edge); the full record.
 
     ``edges``: backend edge objects of ``shape``, or ``{"near": [x, y, z]}`` (the edge passing
@@ -1232,15 +1277,15 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     support (UnsupportedError) go to OCC's ``BRepFilletAPI_MakeFillet`` and are listed in
     ``fallback_edges``.  ``setback`` (None: the kernel's default): at vertices of three blended
     edges, how far beyond the vertex ball each edge blend ends before its transition begins
-    (:func:`kernel.corner.corner_blend`); giving it makes every such corner a spherical corner.
+    (:func:`kernel.corner.corner_blend`); giving it makes such a corner a spherical corner; one
+    length for every corner, or per corner a list of ``{"near": [x, y, z], "setback": s}`` (the
+    corner nearest each point).
     Errors: :class:`UnsupportedError` (naming the edge, its index and geometry),
     :class:`RadiusTooLargeError` (with ``limit``), :class:`BadInputError`.
     """
     if fallback not in ("none", "occ"):
         raise BadInputError(f"fallback must be 'none' or 'occ', got {fallback!r}")
-    if setback is not None and (isinstance(setback, bool) or not isinstance(setback, (int, float, np.floating))
-                                or not math.isfinite(setback) or setback <= 0):
-        raise BadInputError(f"setback must be None or a positive finite length, got {setback!r}")
+    setback = _check_setback(setback)
     bk, native, rewrap = _backend_for(shape, backend)
     if bk.solid_count(native) != 1:
         raise BadInputError(f"the input must be one solid, it has {bk.solid_count(native)}")
@@ -1301,6 +1346,6 @@ def _corner_record(vc: "_VertexCorner") -> CornerRecord:
 
 
 def blend_edges(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, backend: Any = None,
-                fallback: str = "none", setback: float | None = None) -> Any:
+                fallback: str = "none", setback: Any = None) -> Any:
     """The new solid with ``edges`` blended (see :func:`blend_solid` for the arguments and errors)."""
     return blend_solid(shape, edges, radius, tolerance, backend, fallback, setback).shape

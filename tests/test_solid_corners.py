@@ -580,3 +580,26 @@ def test_corner_records(backend, radii, method):
     if method != "sphere":
         assert rec.certificate.exact and rec.certificate.bound == 0.0 and rec.certificate.measured <= 1e-7
     assert all(e.exact for e in result.edges)
+
+
+def test_setback_per_corner(backend, tmp_path):
+    """All twelve edges at radius 1 with a setback of 2 at the corner nearest (0.2, 0.1, 0.3) only: that
+    corner is a spherical corner, the seven others sphere octants; the volume is the Steiner box's
+    (box_volume) plus the corner's own change, three_edge_volume with and without the setback."""
+    box = make_box(backend, DIMS)
+    specs, radii = all_edges(backend, box, lambda axis, corner: 1.0)
+    result = blend_solid(box, specs, radii, setback=[{"near": [0.2, 0.1, 0.3], "setback": 2.0}])
+    assert_sound(backend, result.shape)
+    methods = sorted(c.method for c in result.corners)
+    assert methods == ["sphere"] * 7 + ["spherical"]
+    special = next(c for c in result.corners if c.method == "spherical")
+    assert special.vertex == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+    ones = (1.0, 1.0, 1.0)
+    want = (box_volume(DIMS, lambda axis, corner: 1.0)
+            + three_edge_volume(DIMS, ones, 2.0) - three_edge_volume(DIMS, ones))
+    assert_volume(backend, result.shape, float(np.prod(DIMS)), want, tmp_path)
+    for bad, words in (([{"near": [0, 0, 0]}], "setback spec 0"),
+                       ([{"near": [0, 0, 0], "setback": 2.0}, {"near": [0.1, 0, 0], "setback": 1.0}], "twice"),
+                       ([{"near": [0, 0, float("nan")], "setback": 2.0}], "three finite numbers")):
+        with pytest.raises(BadInputError, match=words):
+            blend_solid(box, specs, radii, setback=bad)
