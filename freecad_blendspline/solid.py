@@ -36,7 +36,9 @@ the same kind; the input is never modified.  For each edge:
    on the faces, else RadiusTooLargeError with the largest radius for which they do
    (:func:`_general_limit`);
 5. checks (raised, never returned as a success): ``BRepCheck_Analyzer`` valid, one solid, no free
-   edges, edge tolerances at most ``EDGE_TOLERANCE``.
+   edges, no faces intersecting one another (``BRepAlgoAPI_Check``'s self-interference test: blends
+   that overlap can sew into a closed shell that BRepCheck passes), edge tolerances at most
+   ``EDGE_TOLERANCE``.
 
 Corners of unequal radii (:func:`_kernel_corner`) come from :func:`kernel.corner.corner_blend` on
 the three planes: each edge blend ends where the kernel's trimmed edge blend ends; the corner
@@ -947,6 +949,9 @@ def _check(bk: Any, solid: Any, what: str) -> tuple[float, float]:
     free = bk.free_edges(solid)
     if free:
         raise UnsupportedError(f"{what}: the result's shell is open ({free} free edges)")
+    if bk.self_intersects(solid):
+        raise UnsupportedError(f"{what}: faces of the result intersect one another (OCC's self-interference "
+                               "check); not returned")
     tol = bk.max_tolerance(solid)
     if tol > EDGE_TOLERANCE:
         raise UnsupportedError(f"{what}: an edge tolerance of the result is {tol:.3g} > {EDGE_TOLERANCE:g}")
@@ -1311,8 +1316,10 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
         try:
             current = _build(bk, native, plans, scale, setback, built_corners)
             _check(bk, current, ", ".join(p.name for p in plans))
-        except UnsupportedError:
+        except UnsupportedError as exc:
             if fallback != "occ":
+                if not fallbacks:   # each edge alone is feasible: do the blends get in each other's way?
+                    _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc)
                 raise
             fallbacks = sorted(fallbacks + [(i, p.radius) for p in plans for i in _members(p, names)])
             plans, current, built_corners = [], native, []
@@ -1332,6 +1339,49 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
         vol, tol = _check(bk, current, "the blended solid")
     return SolidBlend(rewrap(current), tuple(records[i] for i, _ in specs), True, vol, tol,
                       tuple(i for i, _ in fallbacks), corners)
+
+
+OVERLAP_PROBE = 0.1
+"""The smallest common scale of the radii tried when blends that are feasible one by one fail together:
+if that fails too the failure is not one of overlapping blends (the original error is raised)."""
+OVERLAP_RTOL = 1e-6
+
+
+def _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc) -> None:
+    """Blends that are each feasible but fail together (their contacts run into each other on a shared
+    face, their corners collide): the largest common scale t of the radii for which the whole set builds
+    and checks (bisection on t in [OVERLAP_PROBE, 1], assuming smaller radii are feasible when larger
+    ones are), raised as RadiusTooLargeError naming the edges with ``limit`` = t max(radii).  Returns
+    when even the probe scale fails (then the failure is not about the radii)."""
+    def works(t: float) -> bool:
+        plans: list = []
+        try:
+            for (idx, _), r in zip(specs, radii):
+                if _in_chain(plans, idx, r * t, names[idx]):
+                    continue
+                plan = _plan_edge(bk, native, all_edges[idx], idx, names[idx], r * t, tolerance, scale)
+                plans += [plan] + plan.siblings
+            _check(bk, _build(bk, native, plans, scale, setback), "probe")
+        except BlendSplineError:
+            return False
+        return True
+
+    if not works(OVERLAP_PROBE):
+        return
+    lo, hi = OVERLAP_PROBE, 1.0
+    for _ in track(range(40), "largest feasible radii"):
+        if hi - lo <= OVERLAP_RTOL * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if works(mid) else (lo, mid)
+    which = ", ".join(names[i] for i, _ in specs)
+    big = max(radii)
+    fitting = ", ".join(f"{r * lo:.7g}" for r in radii)
+    raise RadiusTooLargeError(
+        f"{which}: each blend fits alone, but at these radii they run into one another ({exc}); the largest "
+        f"radii that fit together, in the same proportions, are {fitting}"
+        + ("" if len(set(radii)) > 1 else f" (the largest feasible radius {big * lo:.7g})"),
+        limit=big * lo) from None
 
 
 def _corner_record(vc: "_VertexCorner") -> CornerRecord:

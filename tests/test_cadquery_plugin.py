@@ -72,16 +72,16 @@ def test_rolling_ball_errors_are_clear():
 
     with pytest.raises(ValueError, match="edges selected"):
         cq.Workplane("XY").box(10, 8, 6).faces(">Z").rolling_ball(1.0)
-    from kernel.errors import UnsupportedError
 
     # one edge's blend running off its 8-wide neighbour face: the limit 8, named with the edge
     with pytest.raises(RadiusTooLargeError) as err:
         cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(9.0)
     assert "edge" in str(err.value) and err.value.limit == pytest.approx(8.0, rel=1e-6)
-    # two neighbouring blends overlapping on the 8-wide face (4.5 + 4.5 > 8): refused, never a broken
-    # solid (the combined limit of neighbouring edges is not computed yet, so no limit is given)
-    with pytest.raises(UnsupportedError, match="edge"):
+    # two neighbouring blends overlapping on the 8-wide face (4.5 + 4.5 > 8): refused with their combined
+    # limit 8 / 2 (the contact lines meet), never a broken solid
+    with pytest.raises(RadiusTooLargeError, match="run into one another") as err:
         cq.Workplane("XY").box(10, 8, 6).edges("|Z").rolling_ball(4.5)
+    assert err.value.limit == pytest.approx(4.0, rel=1e-5) and err.value.limit < 4.0
 
 
 def test_workplane_corner_setback_chain():

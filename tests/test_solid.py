@@ -526,3 +526,20 @@ def test_bad_input(backend):
         blend_edges(box, {"point": [0, 0, 0]}, 1.0)
     with pytest.raises(BadInputError, match="fallback"):
         blend_edges(box, TOP_FRONT, 1.0, fallback="maybe")
+
+
+def test_overlapping_blends_report_their_combined_limit(backend, tmp_path):
+    """The four vertical edges of the A x B x C box: each fillet fits alone up to the full face, but two
+    fillets on a face of width B meet at r = B / 2 (their contact lines coincide): RadiusTooLargeError
+    naming the edges, with that limit; just below it the solid builds with the analytic volume."""
+    box = make_box(backend)
+    vertical = [{"near": [x, y, 0.5 * C]} for x in (0.0, A) for y in (0.0, B)]
+    limit = 0.5 * min(A, B)
+    with pytest.raises(RadiusTooLargeError, match=r"run into one another.*largest feasible radius") as info:
+        blend_solid(box, vertical, 1.125 * limit)
+    assert info.value.limit == pytest.approx(limit, rel=1e-5) and info.value.limit < limit
+    assert all(f"edge {i}," in str(info.value) for i in range(0, 8, 2)) or str(info.value).count("edge ") >= 4
+    r = 0.999 * limit
+    result = blend_solid(box, vertical, r)
+    assert_sound(backend, result.shape)
+    assert_volume(backend, result.shape, A * B * C, -4 * (1 - math.pi / 4) * r * r * C, tmp_path)

@@ -396,6 +396,15 @@ class FreeCADBackend:
         through OCP where accuracy matters (see ``area``)."""
         return float(shape.Volume)
 
+    def self_intersects(self, shape) -> bool:
+        """Whether faces intersect one another or themselves (FreeCAD's ``Shape.check(True)``: the same
+        BOPAlgo_ArgumentAnalyzer as the OCP backend; only its self-interference findings count)."""
+        try:
+            shape.check(True)
+        except Exception as exc:  # FreeCAD raises with one line per finding
+            return "SelfIntersect" in str(exc)
+        return False
+
     def free_edges(self, shape) -> int:
         n = 0
         for edge in shape.Edges:

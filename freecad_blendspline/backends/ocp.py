@@ -525,6 +525,14 @@ class OcpBackend:
                 n += 1
         return n
 
+    def self_intersects(self, shape: Any) -> bool:
+        """Whether faces of ``shape`` intersect one another or themselves away from their shared edges
+        (OCC's ``BRepAlgoAPI_Check`` self-interference test, BOPAlgo_ArgumentAnalyzer): BRepCheck does not
+        look for it, and overlapping blends can sew into a closed shell that passes BRepCheck."""
+        from OCP.BRepAlgoAPI import BRepAlgoAPI_Check
+
+        return not BRepAlgoAPI_Check(shape, False, True).IsValid()
+
     def max_tolerance(self, shape: Any) -> float:
         """The largest edge tolerance of ``shape``."""
         return max((BRep_Tool.Tolerance_s(e) for e in self.edges(shape)), default=0.0)
