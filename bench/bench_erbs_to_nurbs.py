@@ -36,29 +36,61 @@ from kernel.erbs_to_nurbs import erbs_to_nurbs  # noqa: E402
 TOLERANCES = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 
 NOTES = """Notes.
-- Changes since the last table (issue 4 follow-up): the B-spline poles are assembled directly from the
-  Bezier pieces (kernel.bspline: with multiplicity degree - c most poles are Bezier points, the others
-  blossoms of one piece; verified against the pieces, least squares only as a fallback), all Bezier
-  patches are built at once as matrix products, and the measured deviation is evaluated separably on
-  the sample grids; surrogates are chosen per u interval and per v interval (rows and columns of cells:
-  a tensor B-spline shares its knots along whole knot lines), the budget split between the directions
-  cell by cell; the tolerance on B is rounded to powers of 2^(1/4) instead of 2; each surrogate is chosen
-  for the fewest poles it adds to the conversion (Hermite pieces, or a C^(n-1) spline where that wins).
-- Before (last table, same ERBS): 5625 / 47961 / 47961 / 189225 / 294849 / 423801 / 799236 poles and
-  4.1 / 28 / 28 / 57 / 80 / 95 / 158 s for 1e-4 .. 1e-10. The bounds stay proven (the tests check
-  measured <= bound <= tolerance against OCC and the quadrature ERB).
+- Changes since the last table (issue 4, performance): the surrogates of the default ERB are precomputed
+  and shipped (kernel/data/erb_default_surrogates.npz: 1000 surrogates answering all 2415 requests the
+  converter can make with its default degree budgets, tolerances on B 2^(k/4) from 1/8 down to 1.1e-13;
+  built by `python -m kernel.erb_surrogate --build-table`, ~8 min; each stored with the proven bound of
+  its computation, tests/test_erb_surrogate.py recomputes sampled entries from scratch and checks them
+  against mpmath), so no surrogate search and no scipy import on this path; the measured deviation is
+  evaluated separably in cache-sized blocks (the same samples: 53 per NURBS span in one direction, 53
+  per ERBS interval in the other; {samples} at 1e-8); the Bezier patches are built with the blend
+  matrices of each distinct surrogate once (was: once per interval), the cell difference bounds are
+  vectorised. Poles, degrees and proven bounds are identical to the previous table (same surrogates),
+  the measured deviations agree to rounding. Every row gets its surrogates from the table; the time now
+  grows with the size of the result (merging and measuring); the 1e-4 row, the process's first
+  conversion, carries the one-time costs named below.
+- 10 x 10 at 1e-8: {s8} s in this run (column s; the earlier tolerances ran before it in the same
+  process). As the first conversion of a fresh process (subprocess; includes the one-time build of the
+  ERB evaluator's own table in kernel.bfunctions, ~0.1 s, and loading the surrogate table, ~0.02 s),
+  3 runs: {cold}.
+  Before: 2.4 s in the last table; 2.6-2.9 s for a fresh process, 1.15-1.3 s with the surrogates
+  cached (same machine, OPENBLAS_NUM_THREADS=1, 2 cores shared with other jobs).
+- Where the ~0.25 s of a repeated 1e-8 conversion go (CPU, profiled): merging and verifying the Bezier
+  patches (kernel.bspline.merge_bezier_patches) ~0.1 s, the measured deviation on the 3.6 M samples
+  ~0.06 s, restricting the local patches to the cells (ErbsSurface.cell_pieces) ~0.05 s, building the
+  Bezier patches ~0.015 s, the rest ~0.03 s.
 - Where we fall short: still 10-100x more poles than OCC's fits (which miss the tolerance from 1e-5 on
-  and prove nothing), and 10 x 10 at 1e-8 takes ~2.5 s here against the 0.5 s goal (2 cores shared
-  with other jobs; 1.7 s when its surrogates are already cached): the surrogates are computed on demand
-  (~1-1.5 s when the cache is cold), importing scipy ~0.5 s once, the measured deviation on ~4 M samples
-  ~0.8 s; building and merging the patches ~0.8 s.
+  and prove nothing).
 - Why ours is large: the result keeps the ERBS's parametrisation and C^2 Hermite data at all knots, every
   breakpoint of an interval's surrogate adds d + n - k poles (d = 3, surrogate degree n = 5..8, C^k at
   its breakpoints), and every row of the tensor carries all the u breakpoints. Maximally smooth (C^(n-1))
   surrogates would add only d + 1 per breakpoint, but on the ERB they need ~3.5x the pieces of C^3 septic
   Hermite pieces at the same error (measured), so they win only at loose tolerances. The remaining lever
   is the issue's alternative: a direct per-interval fit with a bound from enclosures of the ERBS's
-  derivatives; and shipping precomputed surrogates for the default ERB would remove most of the time."""
+  derivatives."""
+
+COLD_START = """
+import sys, time
+sys.path.insert(0, {root!r})
+from bench.bench_erbs_to_nurbs import make_erbs
+from kernel.erbs_to_nurbs import erbs_to_nurbs
+erbs = make_erbs()
+w, c = time.perf_counter(), time.process_time()
+erbs_to_nurbs(erbs, tolerance=1e-8)
+print(time.perf_counter() - w, time.process_time() - c)
+"""
+
+
+def cold_start(repeats: int = 3) -> str:
+    """The 1e-8 conversion as the first one of a fresh process (wall and CPU seconds), ``repeats`` times."""
+    import subprocess
+
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", COLD_START.format(root=ROOT)], capture_output=True, text=True,
+                             check=True, env=dict(os.environ))
+        runs.append(tuple(float(x) for x in out.stdout.split()))
+    return ", ".join(f"{w:.2f} s wall / {c:.2f} s CPU" for w, c in runs)
 
 
 def analytic(u, v, order):
@@ -115,6 +147,7 @@ def main() -> None:
     rows = []
     for tol in TOLERANCES:
         t0 = time.perf_counter()
+        cert = None
         try:
             nurbs, cert = erbs_to_nurbs(erbs, tolerance=tol)
             ours = dict(poles=nurbs.shape[0] * nurbs.shape[1], degree=nurbs.degree, bound=cert.bound,
@@ -130,18 +163,20 @@ def main() -> None:
             surf, secs = res
             occ[name] = dict(poles=surf.NbUPoles() * surf.NbVPoles(), degree=(surf.UDegree(), surf.VDegree()),
                              deviation=geometric_deviation(erbs, surf), seconds=secs)
+        if cert is not None and tol == 1e-8:
+            ours["samples"] = cert.samples
         rows.append((tol, ours, occ))
         print(f"tol {tol:.0e}: ours {ours.get('poles')} poles deg {ours.get('degree')} bound "
               f"{ours.get('bound')}; OCC {occ['occ_default'] and occ['occ_default']['poles']} poles, "
               f"dev {occ['occ_default'] and occ['occ_default']['deviation']:.2e}", flush=True)
-    write_results(rows)
+    write_results(rows, cold_start())
 
 
 def _fmt(x, spec=".1e"):
     return "-" if x is None else format(x, spec)
 
 
-def write_results(rows) -> None:
+def write_results(rows, cold: str) -> None:
     lines = ["# ERBS to NURBS against OCC's fitting (bench/bench_erbs_to_nurbs.py)", "",
              "10 x 10 bicubic Hermite patches of (u, v, 0.3 sin 2u cos 1.5v), default ERB. OCC fits 60 x 60 "
              "ERBS samples; its deviation is the largest distance of 529 unsampled ERBS points to the fit; OCC "
@@ -157,7 +192,9 @@ def write_results(rows) -> None:
             _fmt(ours.get("measured")), _fmt(ours.get("seconds"), ".3f"),
             str(o and o["poles"]), _fmt(o and o["deviation"]), str(c3 and c3["poles"]), _fmt(c3 and c3["deviation"]),
             str(c5 and c5["poles"]), _fmt(c5 and c5["deviation"]), _fmt(ratio, ".2f")]) + " |")
-    lines += ["", NOTES]
+    at8 = next((ours for tol, ours, _ in rows if tol == 1e-8), {})
+    lines += ["", NOTES.format(s8=_fmt(at8.get("seconds"), ".2f"), samples=f"{at8.get('samples', 0):,} samples",
+                               cold=cold)]
     path = os.path.join(ROOT, "bench", "RESULTS_erbs_to_nurbs.md")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")

@@ -59,7 +59,25 @@ fewest ``pieces x degree`` wins (ties: fewer pieces).  A budget of 64 pieces app
 meets the tolerance, :class:`~kernel.errors.ToleranceUnreachableError` is raised with ``limit`` = the
 smallest proven bound reached within the budget.  Tolerances below ``CERT_FLOOR = 1e-13`` are rejected
 the same way (limit = the bound reached at 1e-13), since every bound carries ``EVAL_MARGIN``.
-Surrogates are computed on demand (< 2 s; no precomputed data are shipped).
+Results are cached per key in ``_CACHE``.
+
+Shipped table (default ERB)
+---------------------------
+The converter asks for tolerances on B that are powers of 2^(1/4) (``quarter_power(k)``, exact: ldexp of
+one of four constants), from ``2^-3`` down to the floor, so for the default ERB a finite table covers every
+request of the default degree budgets.  ``kernel/data/erb_default_surrogates.npz`` holds, for
+``quarter_power(k)``, k in ``TABLE_EXPONENTS``, and every (max_degree, local_degree) of ``_table_budgets()``
+(``min(DEFAULT_MAX_DEGREE - e, SURROGATE_MAX_DEGREE)`` with local degree e = 1..8: the budgets
+``kernel.erbs_to_nurbs`` passes with its default ``max_degree`` 11, polynomial local degree e or rational
+e/2) and the plain (local_degree None) surrogates computed on the way, the results of ``erb_surrogate``
+exactly as computed by ``build_table`` (``python -m kernel.erb_surrogate --build-table``): breakpoints,
+Bernstein coefficients and the proven bound of that computation, stored as float64 (no rounding), and the
+unreachable requests with their limit.  It is loaded lazily at the first request with the default
+parameters; an entry found there is returned (``origin="table"``), anything else is computed on demand.
+tests/test_erb_surrogate.py recomputes sampled entries from scratch and checks them against the mpmath
+reference, so the table cannot silently go stale: after a change to the construction or the bound,
+rebuild it (~8 min on one core; 1000 distinct surrogates for 2415 requests, 0.5 MB).  Other parameter
+sets, budgets and tolerances are computed on demand (< 2 s each).
 
 The proven bound (the same for both constructions)
 --------------------------------------------------
@@ -101,6 +119,7 @@ B-function's value is accurate to 1e-14 absolute and B'' to 1e-9 (|B''| + 1) (te
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from math import comb, factorial
 from typing import Any
@@ -110,7 +129,8 @@ import numpy as np
 from .bfunctions import BFunction, ERBFunction
 from .errors import ToleranceUnreachableError
 
-__all__ = ["Surrogate", "erb_surrogate", "conversion_poles", "MAX_PIECES", "EVAL_MARGIN", "CERT_FLOOR"]
+__all__ = ["Surrogate", "erb_surrogate", "conversion_poles", "quarter_power", "build_table", "MAX_PIECES",
+           "EVAL_MARGIN", "CERT_FLOOR", "TABLE_FILE", "TABLE_EXPONENTS"]
 
 #: piece budget of the surrogate on [0, 1]
 MAX_PIECES = 64
@@ -142,6 +162,8 @@ class Surrogate:
     method: str
     symmetric: bool = False
     params: tuple = field(default=())
+    #: "computed" (on demand) or "table" (the shipped table of the default ERB)
+    origin: str = "computed"
 
     @property
     def n_pieces(self) -> int:
@@ -684,6 +706,173 @@ def conversion_poles(s: "Surrogate", local_degree: int) -> int:
 # --------------------------------------------------------------------------------------------------
 
 _CACHE: dict = {}
+#: requests answered by a computation (neither cached nor in the shipped table) and by the table
+STATS = {"computed": 0, "table": 0}
+
+
+# --------------------------------------------------------------------------------------------------
+# the shipped table of the default ERB
+# --------------------------------------------------------------------------------------------------
+
+_QUARTER = (float.fromhex("0x1.0000000000000p+0"), float.fromhex("0x1.306fe0a31b715p+0"),
+            float.fromhex("0x1.6a09e667f3bcdp+0"), float.fromhex("0x1.ae89f995ad3adp+0"))
+
+
+def quarter_power(k: int) -> float:
+    """2^(k/4) as ldexp(2^((k mod 4)/4), k div 4) with the four constants correctly rounded: exact powers of
+    2 times one of four floats, the same on every platform (a library ``pow`` may differ by an ulp)."""
+    k = int(k)
+    return math.ldexp(_QUARTER[k % 4], k // 4)
+
+
+TABLE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "erb_default_surrogates.npz")
+TABLE_PARAMS = (1.0, 0.5, 1.0, 1.0)
+#: tolerances quarter_power(k) of the table: 2^-3 (the converter's cap on tolerance_B) down to the last
+#: one above CERT_FLOOR (2^-43 = 1.14e-13)
+TABLE_EXPONENTS = range(-172, -11)
+_TABLE_FORMAT = 1
+_TABLE: dict | None = None
+_TABLE_ENABLED = True
+
+
+def _table_budgets() -> tuple:
+    """(max_degree, local_degree) pairs the converter asks for with its default max_degree: the surrogate
+    gets min(DEFAULT_MAX_DEGREE - e, SURROGATE_MAX_DEGREE) next to the local degree e (1..8)."""
+    from .erbs_to_nurbs import DEFAULT_MAX_DEGREE, SURROGATE_MAX_DEGREE
+
+    return tuple((min(DEFAULT_MAX_DEGREE - e, SURROGATE_MAX_DEGREE), e) for e in range(1, 9))
+
+
+def _key_row(key) -> tuple:
+    _params, tol, md, S, ld = key
+    return (float(tol), int(md), int(S), -1 if ld is None else int(ld))
+
+
+def _load_table() -> dict:
+    """{(tol, max_degree, S, local_degree or -1): entry index or ("unreachable", limit)} with the arrays."""
+    global _TABLE
+    if _TABLE is not None:
+        return _TABLE
+    _TABLE = {}
+    try:
+        with np.load(TABLE_FILE, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except OSError:  # not shipped (a partial install): everything is computed on demand
+        import warnings
+
+        warnings.warn(f"the precomputed ERB surrogates {TABLE_FILE} are missing: computing them on demand",
+                      RuntimeWarning, stacklevel=3)
+        return _TABLE
+    if int(arrays["format"]) != _TABLE_FORMAT or tuple(arrays["params"]) != TABLE_PARAMS:
+        return _TABLE
+    for (tol, md, S, ld), entry, limit in zip(arrays["keys"].tolist(), arrays["entry"].tolist(),
+                                            arrays["limit"].tolist()):
+        _TABLE[(tol, int(md), int(S), int(ld))] = entry if entry >= 0 else ("unreachable", limit)
+    _TABLE["_arrays"] = arrays
+    _TABLE["_objects"] = {}
+    return _TABLE
+
+
+def _from_table(key, B) -> "Surrogate | None":
+    """The stored surrogate of ``key`` (None if not stored); a stored unreachable request raises as the
+    computation did."""
+    table = _load_table()
+    got = table.get(_key_row(key))
+    if got is None:
+        return None
+    if isinstance(got, tuple):
+        tol, md = key[1], key[2]
+        raise ToleranceUnreachableError(
+            f"tolerance {tol:g} is not reachable for {B!r} with max_degree {md} and {MAX_PIECES} pieces; best "
+            f"proven bound {got[1]:.3g}", limit=got[1])
+    objs = table["_objects"]
+    if got not in objs:
+        a = table["_arrays"]
+        b0, b1 = int(a["br_off"][got]), int(a["br_off"][got + 1])
+        c0, c1 = int(a["coef_off"][got]), int(a["coef_off"][got + 1])
+        n = int(a["degree"][got])
+        br = np.array(a["breakpoints"][b0:b1])
+        coef = np.array(a["coefs"][c0:c1]).reshape(b1 - b0 - 1, n + 1)
+        br.setflags(write=False)
+        coef.setflags(write=False)
+        objs[got] = Surrogate(breakpoints=br, pieces=list(coef), degree=n, continuity=int(a["continuity"][got]),
+                              flat_order=int(a["flat_order"][got]), bound=float(a["bound"][got]),
+                              tolerance=float(a["tolerance"][got]), method=str(a["methods"][a["method"][got]]),
+                              symmetric=bool(a["symmetric"][got]), params=TABLE_PARAMS, origin="table")
+    return objs[got]
+
+
+def build_table(path: str = TABLE_FILE, exponents=TABLE_EXPONENTS, budgets=None, progress: bool = True) -> dict:
+    """Compute every surrogate of the table from scratch (the shipped table off) and write ``path`` (npz,
+    float64): for each tolerance quarter_power(k), k in ``exponents``, and (max_degree, local_degree) in
+    ``budgets`` (default ``_table_budgets()``) the result of ``erb_surrogate`` with the default flat order,
+    plus the plain surrogates computed on the way; unreachable requests with their limit.  Returns a
+    summary.  Deterministic: the same code and inputs give the same floats."""
+    global _TABLE_ENABLED
+    import time
+
+    budgets = _table_budgets() if budgets is None else tuple(budgets)
+    B = ERBFunction(*TABLE_PARAMS)
+    was = _TABLE_ENABLED
+    _TABLE_ENABLED = False
+    _CACHE.clear()
+    failures: dict = {}
+    t0 = time.perf_counter()
+    try:
+        for md, ld in budgets:
+            S = min(2, (md - 1) // 2)
+            for k in exponents:
+                tol = quarter_power(k)
+                try:
+                    erb_surrogate(B, tol, md, local_degree=ld)
+                except ToleranceUnreachableError as exc:
+                    for key in ((TABLE_PARAMS, tol, md, S, ld), (TABLE_PARAMS, tol, md, S, None)):
+                        failures[_key_row(key)] = float(exc.limit)
+            if progress:
+                print(f"budget (max_degree {md}, local degree {ld}) done, {time.perf_counter() - t0:.0f} s",
+                      flush=True)
+    finally:
+        _TABLE_ENABLED = was
+    objs, rows, entry = [], [], []
+    index: dict = {}
+    for key, sur in _CACHE.items():
+        if key[0] != TABLE_PARAMS:
+            continue
+        if id(sur) not in index:
+            index[id(sur)] = len(objs)
+            objs.append(sur)
+        rows.append(_key_row(key))
+        entry.append(index[id(sur)])
+    limits = [math.nan] * len(rows)
+    for row, lim in failures.items():
+        rows.append(row)
+        entry.append(-1)
+        limits.append(lim)
+    methods = sorted({s.method for s in objs})
+    br_off = np.concatenate([[0], np.cumsum([len(s.breakpoints) for s in objs])]).astype(np.int64)
+    arrays = dict(
+        format=np.array(_TABLE_FORMAT), params=np.array(TABLE_PARAMS),
+        exponents=np.array(list(exponents)), budgets=np.array(budgets, dtype=np.int64),
+        keys=np.array(rows, dtype=float).reshape(-1, 4), entry=np.array(entry, dtype=np.int64),
+        limit=np.array(limits, dtype=float),
+        degree=np.array([s.degree for s in objs], dtype=np.int64),
+        continuity=np.array([s.continuity for s in objs], dtype=np.int64),
+        flat_order=np.array([s.flat_order for s in objs], dtype=np.int64),
+        bound=np.array([s.bound for s in objs], dtype=float),
+        tolerance=np.array([s.tolerance for s in objs], dtype=float),
+        symmetric=np.array([s.symmetric for s in objs], dtype=bool),
+        methods=np.array(methods), method=np.array([methods.index(s.method) for s in objs], dtype=np.int64),
+        br_off=br_off,
+        coef_off=np.concatenate([[0], np.cumsum([s.coefficients.size for s in objs])]).astype(np.int64),
+        breakpoints=np.concatenate([np.asarray(s.breakpoints, dtype=float) for s in objs]),
+        coefs=np.concatenate([np.asarray(s.coefficients, dtype=float).ravel() for s in objs]),
+    )
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    np.savez_compressed(path, **arrays)
+    global _TABLE
+    _TABLE = None
+    return dict(path=path, surrogates=len(objs), keys=len(rows), unreachable=len(failures),
+                seconds=time.perf_counter() - t0)
 
 
 def _usable_order(B: BFunction, m: int) -> bool:
@@ -793,6 +982,13 @@ def erb_surrogate(bfunction: BFunction, tolerance: float, max_degree: int = 9,
     key = (tuple(B.params), tol, max_degree, S, local_degree)
     if key in _CACHE:
         return _CACHE[key]
+    if _TABLE_ENABLED and key[0] == TABLE_PARAMS:
+        got = _from_table(key, B)
+        if got is not None:
+            STATS["table"] += 1
+            _CACHE[key] = got
+            return got
+    STATS["computed"] += 1
     if local_degree is not None:
         base = erb_surrogate(B, tol, max_degree, S)
         best = base
@@ -1029,3 +1225,13 @@ def _lsq_fit(B, br: np.ndarray, m: int, symmetric: bool, iters: int = 10):
     tc = br[:-1, None] + h[:, None] * _UC[None, :]
     err = np.max(np.abs(B(tc.ravel()).reshape(tc.shape) - C @ Bc.T), axis=1)
     return C, err
+
+
+if __name__ == "__main__":  # python -m kernel.erb_surrogate --build-table [PATH]
+    import sys
+
+    if len(sys.argv) < 2 or sys.argv[1] != "--build-table":
+        sys.exit("usage: python -m kernel.erb_surrogate --build-table [PATH]")
+    from kernel.erb_surrogate import TABLE_FILE as _default_path, build_table as _build_table
+
+    print(_build_table(sys.argv[2] if len(sys.argv) > 2 else _default_path))

@@ -76,11 +76,17 @@ eps = sup |B - p|):
   bound is the maximum of it over the cells with each cell's own eps_u, eps_v.
 
   Assembly: surfaces with polynomial cells and blends build all Bezier patches at once
-  (``_polynomial_grid``: restriction, Bernstein product and elevation are matrices on the coefficients);
+  (``_polynomial_grid``: restriction, Bernstein product and elevation are matrices on the coefficients,
+  computed once per surrogate and contracted in two passes);
   the pieces are joined by ``kernel.bspline.merge_bezier_pieces``/``merge_bezier_patches`` (poles
   assembled directly from the pieces, verified).  The measured deviation of surfaces is evaluated on the
-  sample grids separably (``_erbs_on_grid``: the four Bezier local patches of a cell and B on 1-D samples;
-  ``_nurbs_on_grid``: sparse basis matrices), the same values as the point-by-point evaluators.
+  sample grids separably (``_grid_deviation``: the ERBS as L_u G L_v^T per cell from the four Bezier local
+  patches and B on 1-D samples, the NURBS as N_u P N_v^T from the ``kernel.nurbs`` basis of each direction
+  per span, in cache-sized blocks), the same values as the point-by-point evaluators to rounding.
+
+  Cost (10 x 10 bicubic patches at 1e-8, bench/RESULTS_erbs_to_nurbs.md): the surrogates of the default ERB
+  come from the shipped table of ``kernel.erb_surrogate`` (no search, no scipy); the rest is numpy on the
+  Bezier data and the ~3.6 M measurement samples.
 
 NURBS local curves with several spans are split at their knots; NURBS local patches go through the
 polynomial stand-ins above; arcs and callables raise ``UnsupportedError``.
@@ -106,6 +112,7 @@ from . import bezier
 from .bfunctions import BetaFunction, RationalBFunction
 from .bspline import MERGE_RTOL, _joint_jumps, bezier_pieces, merge_bezier_patches, merge_bezier_pieces
 from .certify import Certificate
+from .erb_surrogate import quarter_power
 from .erbs import ErbsCurve, ErbsSurface, NurbsLocalCurve
 from .errors import BadInputError, UnsupportedError
 from .nurbs import MAX_DEGREE, NurbsCurve, NurbsSurface
@@ -370,11 +377,12 @@ def _tolerance_b(budget: float, sensitivity: float) -> float:
     """The tolerance on sup |B - p|: budget / sensitivity, rounded down to a power of 2^(1/4) (so that
     nearby requests, e.g. the knot intervals of one curve, share the surrogate cache, losing at most 16 %
     of the budget), at most 1/8 (B and p lie in [0, 1]; a loose tolerance lets a smooth ERBS use a single
-    surrogate polynomial)."""
+    surrogate polynomial).  The power is ``kernel.erb_surrogate.quarter_power`` (exact, platform independent),
+    the tolerances of the shipped table of the default ERB."""
     if sensitivity <= 0:
         return TOLERANCE_B_CAP
     t = budget / sensitivity
-    t = 2.0 ** (math.floor(4.0 * math.log2(t)) / 4.0)
+    t = quarter_power(math.floor(4.0 * math.log2(t)))
     return min(t, budget / sensitivity, TOLERANCE_B_CAP)
 
 
@@ -705,18 +713,54 @@ def _cell_diff_bounds(ctrl, rational: bool) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
+def _all_cell_diff_bounds(cells) -> np.ndarray:
+    """(cells, 3): ``_cell_diff_bounds`` of every cell; polynomial cells of one bidegree all at once, with
+    the same float operations (P10 - P00, P01 - P00, ((P11 - P10) - P01) + P00, Euclidean norms, max)."""
+    shapes = {c.ctrl[a][b].shape for c in cells for a in range(2) for b in range(2)}
+    if any(c.rational for c in cells) or len(shapes) != 1:
+        return np.array([_cell_diff_bounds(c.ctrl, c.rational) for c in cells])
+    P = np.array([[[c.ctrl[a][b] for b in range(2)] for a in range(2)] for c in cells])  # (cells, 2, 2, ...)
+    P00, P01, P10, P11 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 0], P[:, 1, 1]
+    out = np.empty((len(cells), 3))
+    for k, num in enumerate((P10 - P00, P01 - P00, ((P11 - P10) - P01) + P00)):
+        out[:, k] = np.max(np.linalg.norm(num, axis=-1).reshape(len(cells), -1), axis=1)
+    return out
+
+
 def _blend_matrices(blend: "_Blend", d: int, p: int) -> np.ndarray:
     """(2, K, p + 1, d + 1): matrix T[a, k] taking the Bezier coefficients of a degree-d polynomial f on
     [0, 1] to those, in degree p, of f A_a on the k-th sub-interval [lo_k, hi_k] of the blend (A_0 = 1 - q_k,
     A_1 = q_k; polynomial blends, Den = 1): elevation o Bernstein product o restriction, each applied to the
-    identity (all three are linear in the coefficients)."""
+    identity (all three are linear in the coefficients).  All pieces at once, with the float operations of
+    ``bezier.restrict`` (blossoms of the identity), ``bezier.product`` and ``bezier.elevate``."""
+    K = len(blend.subs)
+    lo = np.array([sub[0] for sub in blend.subs])
+    hi = np.array([sub[1] for sub in blend.subs])
+    A = np.array([[sub[2], sub[3]] for sub in blend.subs], dtype=float)  # (K, 2, m + 1)
+    m = A.shape[-1] - 1
     eye = np.eye(d + 1)
-    out = np.empty((2, len(blend.subs), p + 1, d + 1))
-    for k, (lo, hi, A0, A1, _den) in enumerate(blend.subs):
-        R = eye if (lo, hi) == (0.0, 1.0) else bezier.restrict(eye, lo, hi)
-        for a, A in enumerate((A0, A1)):
-            P = bezier.product(R, np.asarray(A, dtype=float), MAX_DEGREE)
-            out[a, k] = _elevate_to(P, p)
+    if d == 0:
+        R = np.broadcast_to(eye, (K, 1, 1))
+    else:  # restriction to [lo, hi]: row i is the blossom b[lo^(d-i) hi^i] (bezier.restrict)
+        i, k = np.arange(d + 1)[:, None], np.arange(d)[None, :]
+        args = np.where(k < d - i, lo[:, None, None], hi[:, None, None])  # (K, d + 1, d)
+        R = bezier.blossom(eye, args)  # (K, d + 1, d + 1)
+        full = (lo == 0.0) & (hi == 1.0)
+        R[full] = eye
+    coef = bezier._product_coefficients(d, m)
+    P = np.zeros((K, 2, d + m + 1, d + 1))
+    for r in range(d + 1):  # bezier.product: out[r:r + m + 1] += coef[r] (f[r] g)
+        P[:, :, r:r + m + 1] += coef[r][None, None, :, None] * (R[:, None, r, None, :] * A[..., None])
+    if d + m > p:
+        raise RuntimeError(f"internal error: blend of degree {d + m} above the patch degree {p}")
+    out = np.empty((2, K, p + 1, d + 1))
+    if d + m == p:
+        out[:] = P.transpose(1, 0, 2, 3)
+        return out
+    E = bezier.elevation_matrix(d + m, p - d - m)
+    for k in range(K):
+        for a in range(2):
+            out[a, k] = np.tensordot(E, P[k, a], axes=(1, 0))
     return out
 
 
@@ -724,107 +768,317 @@ def _polynomial_grid(cells, nu: int, nv: int, BU: list, BV: list, pu: int, pv: i
     """All Bezier patches of the result at once for polynomial cells and polynomial blends (Den = 1):
     patch (i, ku; j, kv) = sum_ab T_u[a, ku] C_ab(i, j) T_v[b, kv]^T (``_blend_matrices`` of the blends of
     u interval i and v interval j; C_ab the four active patches of cell (i, j), elevated to the highest
-    local bidegree), the tensor form of ``_cell_patch``.  Returns (sum_i K_i, sum_j K_j, pu + 1, pv + 1,
-    dim), rows ordered by interval, then piece."""
+    local bidegree), the tensor form of ``_cell_patch``.  Contracted in two passes, first over (b, t) for
+    the columns of each v surrogate, then over (a, s) for the rows of each u surrogate (the order numpy's
+    einsum takes for the three-operand form); intervals sharing a surrogate share its matrices.  Returns
+    (sum_i K_i, sum_j K_j, pu + 1, pv + 1, dim), rows ordered by interval, then piece."""
     du = max(c.ctrl[a][b].shape[0] for c in cells for a in range(2) for b in range(2)) - 1
     dv = max(c.ctrl[a][b].shape[1] for c in cells for a in range(2) for b in range(2)) - 1
-    C = np.stack([np.stack([np.stack([_elevate_patch_to(c.ctrl[a][b], du, dv) for b in range(2)])
+    C = np.stack([np.stack([np.stack([c.ctrl[a][b] if c.ctrl[a][b].shape[:2] == (du + 1, dv + 1) else
+                                      _elevate_patch_to(c.ctrl[a][b], du, dv) for b in range(2)])
                             for a in range(2)]) for c in cells])  # (cells, 2, 2, du+1, dv+1, dim)
     C = C.reshape((nu, nv) + C.shape[1:])
+    dim = C.shape[-1]
     off_u = np.concatenate([[0], np.cumsum([len(bl.subs) for bl in BU])])
     off_v = np.concatenate([[0], np.cumsum([len(bl.subs) for bl in BV])])
-    out = np.empty((off_u[-1], off_v[-1], pu + 1, pv + 1, C.shape[-1]))
-    groups_u: dict = {}
-    for i, bl in enumerate(BU):
-        groups_u.setdefault(id(bl), (bl, []))[1].append(i)
-    groups_v: dict = {}
-    for j, bl in enumerate(BV):
-        groups_v.setdefault(id(bl), (bl, []))[1].append(j)
-    for blu, I in groups_u.values():
+
+    def groups(blends):
+        """Intervals by surrogate (or exact blend): {identity: (blend, [interval indices])}."""
+        out: dict = {}
+        for i, bl in enumerate(blends):
+            src = bl.surrogate if bl.surrogate is not None else bl
+            out.setdefault(id(src), (bl, []))[1].append(i)
+        return out.values()
+
+    # pass 1: Y[i, (j, kv), a, s, y, c] = sum_(b, t) C[i, j, a, b, s, t, c] T_v[b, kv, y, t]
+    Y = np.empty((nu, off_v[-1], 2, du + 1, pv + 1, dim))
+    for blv, J in groups(BV):
+        TV = _blend_matrices(blv, dv, pv)
+        J = np.array(J)
+        cols = (off_v[J][:, None] + np.arange(TV.shape[1])).ravel()
+        Y[:, cols] = np.einsum("ijabstc,blyt->ijlasyc", C[:, J], TV,
+                               optimize=True).reshape((nu, cols.size, 2, du + 1, pv + 1, dim))
+    # pass 2: patch[(i, ku), (j, kv), x, y, c] = sum_(a, s) T_u[a, ku, x, s] Y[i, (j, kv), a, s, y, c]
+    out = np.empty((off_u[-1], off_v[-1], pu + 1, pv + 1, dim))
+    for blu, I in groups(BU):
         TU = _blend_matrices(blu, du, pu)
         I = np.array(I)
-        rows = off_u[I][:, None] + np.arange(TU.shape[1])
-        for blv, J in groups_v.values():
-            TV = _blend_matrices(blv, dv, pv)
-            J = np.array(J)
-            cols = off_v[J][:, None] + np.arange(TV.shape[1])
-            block = np.einsum("akxs,ijabstc,blyt->ikjlxyc", TU, C[np.ix_(I, J)], TV, optimize=True)
-            out[rows[:, :, None, None], cols[None, None, :, :]] = block
+        rows = (off_u[I][:, None] + np.arange(TU.shape[1])).ravel()
+        out[rows] = np.einsum("akxs,iqasyc->ikqxyc", TU, Y[I],
+                              optimize=True).reshape((rows.size, off_v[-1], pu + 1, pv + 1, dim))
+    return out
+
+
+def _groups(pos: np.ndarray) -> list[tuple[int, Any]]:
+    """The samples of each value of ``pos`` (an interval or span index per sample): [(value, index)], the
+    index a slice where the samples are consecutive (sorted input), else an index array."""
+    pos = np.asarray(pos)
+    order = np.argsort(pos, kind="stable")
+    vals, starts = np.unique(pos[order], return_index=True)
+    ends = np.append(starts[1:], pos.size)
+    out = []
+    for v, a, b in zip(vals, starts, ends):
+        idx = order[a:b]
+        if idx[-1] - idx[0] == b - a - 1:  # sorted (stable) and no gap: consecutive
+            idx = slice(int(idx[0]), int(idx[-1]) + 1)
+        out.append((int(v), idx))
     return out
 
 
 def _nurbs_on_grid(surf: NurbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
-    """S(gu[i], gv[j]) for all i, j: (len gu, len gv, dim), separably (sparse basis matrices, the
-    ``kernel.nurbs`` basis of each direction), the same values as ``surf.evaluate`` on the meshgrid."""
-    from scipy.sparse import csr_matrix
+    """S(gu[i], gv[j]) for all i, j: (len gu, len gv, dim) (a view of ``_nurbs_on_grid_cf``)."""
+    return _nurbs_on_grid_cf(surf, gu, gv).transpose(1, 2, 0)
 
-    def basis(direction, t, n):
-        first, ders = direction.basis(t, 0)
-        p = ders.shape[-1] - 1
-        cols = direction.pole_index[first[:, None] + np.arange(p + 1)]
-        rows = np.repeat(np.arange(t.size), p + 1)
-        return csr_matrix((ders[:, 0].ravel(), (rows, cols.ravel())), shape=(t.size, n))
 
+def _nurbs_on_grid_cf(surf: NurbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
+    """S(gu[i], gv[j]) coordinate first, (dim, len gu, len gv) (``_nurbs_rows`` for all rows)."""
+    return _nurbs_rows(surf, gu, gv)(slice(None))
+
+
+def _nurbs_rows(surf: NurbsSurface, gu: np.ndarray, gv: np.ndarray):
+    """A function rows(I) -> S(gu[I], gv[j]) coordinate first, (dim, |I|, len gv), for index sets I of gu.
+
+    Separably, with the ``kernel.nurbs`` basis of each direction: per span (the samples sharing their first
+    non-zero basis function) one dense product of its p + 1 basis values with the p + 1 rows of poles, i.e.
+    Nu P Nv^T in homogeneous form (the sparse basis matrices' product without forming them); the direction
+    whose contraction leaves the smaller intermediate is contracted first, for all samples at once.  The
+    same values as ``surf.evaluate`` on the meshgrid (to rounding)."""
+    gu, gv = np.asarray(gu, dtype=float), np.asarray(gv, dtype=float)
     hom = surf.poles if surf.weights is None else surf.homogeneous_poles()
-    nup, nvp, c = hom.shape
-    Nu = basis(surf._du, np.asarray(gu, dtype=float), nup)
-    Nv = basis(surf._dv, np.asarray(gv, dtype=float), nvp)
-    r = (Nu @ hom.reshape(nup, -1)).reshape(gu.size, nvp, c)  # (gu, nvp, c)
-    r = Nv @ r.transpose(1, 0, 2).reshape(nvp, -1)  # (gv, gu * c)
-    vals = r.reshape(gv.size, gu.size, c).transpose(1, 0, 2)
-    return vals if surf.weights is None else vals[..., :-1] / vals[..., -1:]
+    homc = np.ascontiguousarray(np.moveaxis(hom, -1, 0))  # (c, nup, nvp)
+    c, nup, nvp = homc.shape
+    fu, Nu = surf._du.basis(gu, 0)
+    fv, Nv = surf._dv.basis(gv, 0)
+    Nu, Nv = Nu[:, 0], Nv[:, 0]
+    ru, rv = np.arange(Nu.shape[1]), np.arange(Nv.shape[1])
+    gr_v = [(surf._dv.pole_index[f + rv], J) for f, J in _groups(fv)]
+    rational = surf.weights is not None
+
+    def finish(out):
+        return out[:-1] / out[-1:] if rational else out
+
+    if gu.size * nvp * ru.size + gu.size * gv.size * rv.size <= nup * gv.size * rv.size + gu.size * gv.size * ru.size:
+        A = np.empty((c, gu.size, nvp))  # u first: A = Nu P for all rows
+        for f, I in _groups(fu):
+            A[:, I, :] = Nu[I] @ homc[:, surf._du.pole_index[f + ru], :]
+
+        def rows(I):
+            AI = A[:, I, :]
+            out = np.empty((c, AI.shape[1], gv.size))
+            for idx, J in gr_v:
+                out[:, :, J] = AI[:, :, idx] @ Nv[J].T
+            return finish(out)
+        return rows
+    Bv = np.empty((c, nup, gv.size))  # v first: Bv = P Nv^T for all poles rows
+    for idx, J in gr_v:
+        Bv[:, :, J] = homc[:, :, idx] @ Nv[J].T
+
+    def rows(I):
+        fI, NI = fu[I], Nu[I]
+        out = np.empty((c, fI.size, gv.size))
+        for f, K in _groups(fI):
+            out[:, K, :] = NI[K] @ Bv[:, surf._du.pole_index[f + ru], :]
+        return finish(out)
+    return rows
 
 
 def _erbs_on_grid(erbs: ErbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
-    """The ERBS surface S(gu[i], gv[j]) = sum_ab P_ab A_a(w_u) A_b(w_v) (A_0 = 1 - B, A_1 = B) for all i, j,
-    separably per cell: the four active Bezier local patches in their own parameters (the ERBS's omega
-    maps, Bernstein matrices of each direction) and the B-functions on the 1-D samples.  The same formula
-    as ``ErbsSurface.evaluate`` (which works point by point), independent of the conversion's products,
-    restrictions and merges.  Bezier local patches only (as the surface conversion)."""
-    from .erbs import _omega
+    """S(gu[i], gv[j]) for all i, j: (len gu, len gv, dim) (a view of ``_erbs_on_grid_cf``)."""
+    return _erbs_on_grid_cf(erbs, gu, gv).transpose(1, 2, 0)
 
-    lu, lv = erbs._lu, erbs._lv
-    gu, gv = np.asarray(gu, dtype=float), np.asarray(gv, dtype=float)
-    tu, pos_u = lu.locate(gu, "right")
-    tv, pos_v = lv.locate(gv, "right")
-    out = np.empty((gu.size, gv.size, erbs.dim))
 
-    def local(line, slot, t, dom, deg):
-        a, scale = _omega(line, slot, dom)
+def _erbs_on_grid_cf(erbs: ErbsSurface, gu: np.ndarray, gv: np.ndarray) -> np.ndarray:
+    """S(gu[i], gv[j]) coordinate first, (dim, len gu, len gv) (``_erbs_rows`` assembled)."""
+    out = np.empty((erbs.dim, np.size(gu), np.size(gv)))
+    for I, vals in _erbs_rows(erbs, gu, gv):
+        out[:, I, :] = vals
+    return out
+
+
+class _ErbsGrid:
+    """The ERBS surface S = sum_ab P_ab A_a(w_u) A_b(w_v) (A_0 = 1 - B, A_1 = B) on tensor grids, separably
+    per cell: the four active Bezier local patches in their own parameters (the ERBS's omega maps, Bernstein
+    matrices of each direction) and the B-functions on the 1-D samples.  The same formula as
+    ``ErbsSurface.evaluate`` (which works point by point), independent of the conversion's products,
+    restrictions and merges.  Bezier local patches only (as the surface conversion).
+
+    Polynomial patches (``separable``): with L_u = [M_u0 A_0(w_u) | M_u1 A_1(w_u)] (Bernstein rows of the
+    two u slots times the blend weights, ``matrix``) and L_v likewise, a cell is L_u G L_v^T with G the
+    2 x 2 block matrix of the four patches' control points (``block``); this needs the patches of a row to
+    share their u degree and domain and those of a column their v degree and domain.  Otherwise (and for
+    rational patches) ``cells`` evaluates cell by cell."""
+
+    def __init__(self, erbs: ErbsSurface):
+        self.erbs = erbs
+        self.lines = (erbs._lu, erbs._lv)
+        self.bfunctions = (erbs.bfunction, erbs.bfunction_v)
+        rows, cols = len(erbs.local_patches), len(erbs.local_patches[0])
+        self.ctrls = [[None] * cols for _ in range(rows)]
+        self.rats = [[False] * cols for _ in range(rows)]
+        for i in range(rows):
+            for j in range(cols):
+                patch = erbs.local_patches[i][j]
+                got = patch._bezier_ctrl()
+                if got is None:
+                    raise UnsupportedError(f"erbs_to_nurbs needs Bezier local patches, got a {type(patch).__name__}")
+                self.ctrls[i][j], self.rats[i][j] = got[0], bool(got[1])
+        lp = erbs.local_patches
+        self.keys = ([{(lp[i][j].domain_u, self.ctrls[i][j].shape[0] - 1) for j in range(cols)} for i in range(rows)],
+                     [{(lp[i][j].domain_v, self.ctrls[i][j].shape[1] - 1) for i in range(rows)} for j in range(cols)])
+        self.separable = (not any(r for row in self.rats for r in row)
+                          and all(len(k) == 1 for k in self.keys[0] + self.keys[1]))
+
+    def locate(self, axis: int, t: np.ndarray):
+        """(wrapped parameters, [(interval position, sample index)] groups) along u (0) or v (1)."""
+        tt, pos = self.lines[axis].locate(np.asarray(t, dtype=float), "right")
+        return tt, _groups(pos)
+
+    def weights(self, axis: int, ip: int, t: np.ndarray):
+        line = self.lines[axis]
+        w = np.clip((t - line.starts[ip]) / (line.ends[ip] - line.starts[ip]), 0.0, 1.0)
+        B = np.asarray(self.bfunctions[axis].derivatives(w, 0), dtype=float).reshape(-1)
+        return 1.0 - B, B
+
+    def _bernstein(self, axis: int, slot: int, t: np.ndarray, dom, deg: int) -> np.ndarray:
+        from .erbs import _omega
+
+        a, scale = _omega(self.lines[axis], slot, dom)
         s = dom[0] + (t - a) * scale
         return bezier.bernstein_basis(deg, np.clip((s - dom[0]) / (dom[1] - dom[0]), 0.0, 1.0))
 
-    for iu in np.unique(pos_u):
-        I = np.flatnonzero(pos_u == iu)
-        ku = int(lu.intervals[iu])
-        wu = np.clip((tu[I] - lu.starts[iu]) / (lu.ends[iu] - lu.starts[iu]), 0.0, 1.0)
-        Bu = np.asarray(erbs.bfunction.derivatives(wu, 0), dtype=float).reshape(-1)
-        Au = (1.0 - Bu, Bu)
-        for iv in np.unique(pos_v):
-            J = np.flatnonzero(pos_v == iv)
-            kv = int(lv.intervals[iv])
-            wv = np.clip((tv[J] - lv.starts[iv]) / (lv.ends[iv] - lv.starts[iv]), 0.0, 1.0)
-            Bv = np.asarray(erbs.bfunction_v.derivatives(wv, 0), dtype=float).reshape(-1)
-            Av = (1.0 - Bv, Bv)
-            acc = np.zeros((I.size, J.size, erbs.dim))
-            for a, su in enumerate((ku, ku + 1)):
-                for b, sv in enumerate((kv, kv + 1)):
-                    patch = erbs.local_patches[lu.index[su]][lv.index[sv]]
-                    got = patch._bezier_ctrl()
-                    if got is None:
-                        raise UnsupportedError(f"erbs_to_nurbs needs Bezier local patches, got a "
-                                               f"{type(patch).__name__}")
-                    ctrl, rat = got
-                    Mu = local(lu, su, tu[I], patch.domain_u, ctrl.shape[0] - 1)
-                    Mv = local(lv, sv, tv[J], patch.domain_v, ctrl.shape[1] - 1)
-                    if rat:
-                        val = np.einsum("ix,xyc,jy->ijc", Mu, ctrl, Mv, optimize=True)
-                        acc += val[..., :-1] / val[..., -1:] * np.multiply.outer(Au[a], Av[b])[..., None]
-                    else:  # the blend weights folded into the Bernstein rows: one contraction
-                        acc += np.einsum("ix,xyc,jy->ijc", Mu * Au[a][:, None], ctrl, Mv * Av[b][:, None],
-                                         optimize=True)
-            out[np.ix_(I, J)] = acc
-    return out
+    def matrix(self, axis: int, ip: int, t: np.ndarray) -> np.ndarray:
+        """L = [M_0 A_0 | M_1 A_1] (|t|, X) on interval position ip of the direction (separable case)."""
+        line = self.lines[axis]
+        k = int(line.intervals[ip])
+        A = self.weights(axis, ip, t)
+        blocks = []
+        for a, slot in enumerate((k, k + 1)):
+            (dom, deg), = self.keys[axis][line.index[slot]]
+            blocks.append(self._bernstein(axis, slot, t, dom, deg) * A[a][:, None])
+        return np.concatenate(blocks, axis=1)
+
+    def block(self, iu: int, iv: int, transpose: bool = False) -> np.ndarray:
+        """G of the cell (u interval position iu, v position iv), coordinate first: (dim, Xu, Xv), or
+        (dim, Xv, Xu) if ``transpose``."""
+        lu, lv = self.lines
+        ku, kv = int(lu.intervals[iu]), int(lv.intervals[iv])
+        rows = [[self.ctrls[lu.index[su]][lv.index[sv]] for sv in (kv, kv + 1)] for su in (ku, ku + 1)]
+        G = np.concatenate([np.concatenate(r, axis=1) for r in rows], axis=0)  # (Xu, Xv, dim)
+        return np.moveaxis(G, -1, 0) if not transpose else np.moveaxis(G, -1, 0).swapaxes(1, 2)
+
+    def cells(self, tu, gr_u, tv, gr_v):
+        """Yields (I, S coordinate first (dim, |I|, len tv)) cell by cell (any Bezier patches)."""
+        erbs, (lu, lv) = self.erbs, self.lines
+        Avs = {iv: self.weights(1, iv, tv[J]) for iv, J in gr_v}
+        for iu, I in gr_u:
+            ku = int(lu.intervals[iu])
+            Au = self.weights(0, iu, tu[I])
+            out = np.empty((erbs.dim, np.size(tu[I]), tv.size))
+            for iv, J in gr_v:
+                kv = int(lv.intervals[iv])
+                acc = np.zeros((erbs.dim, np.size(tu[I]), np.size(tv[J])))
+                for a, su in enumerate((ku, ku + 1)):
+                    for b, sv in enumerate((kv, kv + 1)):
+                        i, j = lu.index[su], lv.index[sv]
+                        patch, ctrl = erbs.local_patches[i][j], self.ctrls[i][j]
+                        Mu = self._bernstein(0, su, tu[I], patch.domain_u, ctrl.shape[0] - 1)
+                        Mv = self._bernstein(1, sv, tv[J], patch.domain_v, ctrl.shape[1] - 1)
+                        val = np.einsum("ix,xyc,jy->cij", Mu, ctrl, Mv, optimize=True)
+                        if self.rats[i][j]:
+                            val = val[:-1] / val[-1:]
+                        acc += val * np.multiply.outer(Au[a], Avs[iv][b])
+                out[:, :, J] = acc
+            yield I, out
+
+
+def _erbs_rows(erbs: ErbsSurface, gu: np.ndarray, gv: np.ndarray):
+    """Yields (I, S(gu[I], gv[j]) coordinate first (dim, |I|, len gv)) for the samples I of each u interval
+    (``_ErbsGrid``: L_u (G L_v^T) per u interval in the separable case, else cell by cell)."""
+    eg = _ErbsGrid(erbs)
+    tu, gr_u = eg.locate(0, gu)
+    tv, gr_v = eg.locate(1, gv)
+    if not eg.separable:
+        yield from eg.cells(tu, gr_u, tv, gr_v)
+        return
+    Lv = {iv: eg.matrix(1, iv, tv[J]).T.copy() for iv, J in gr_v}
+    for iu, I in gr_u:
+        Lu = eg.matrix(0, iu, tu[I])
+        Q = np.empty((erbs.dim, Lu.shape[1], tv.size))
+        for iv, J in gr_v:
+            Q[:, :, J] = eg.block(iu, iv) @ Lv[iv]
+        yield I, Lu @ Q
+
+
+def _grid_deviation(erbs: ErbsSurface, surf: NurbsSurface, gu: np.ndarray, gv: np.ndarray,
+                    scale: bool = False) -> tuple[float, float]:
+    """(max_ij |ERBS - NURBS| at (gu[i], gv[j]), max |ERBS coordinate| if ``scale`` else 0) over the grid.
+
+    Separable ERBS (``_ErbsGrid``): the direction with more samples (rows, r) is contracted last.  The
+    other (columns, c) first, for all samples at once: per interval of r the ERBS's Q = G L_c^T over every
+    cell of its row, and the NURBS's Bv = P N_c^T over every row of poles; then per NURBS span of the
+    rows (cache-sized blocks) ERBS = L_r Q and NURBS = N_r Bv (homogeneous, divided if rational) and the
+    largest Euclidean distance.  The same samples and the same values (to rounding) as
+    ``_erbs_on_grid``/``_nurbs_on_grid``; otherwise (rational or mismatched patches) through those."""
+    gu, gv = np.asarray(gu, dtype=float), np.asarray(gv, dtype=float)
+    eg = _ErbsGrid(erbs)
+    if not eg.separable:
+        nurbs_rows = _nurbs_rows(surf, gu, gv)
+        worst, big = 0.0, 0.0
+        for I, ref in _erbs_rows(erbs, gu, gv):
+            if scale:
+                big = max(big, float(np.max(ref)), -float(np.min(ref)))
+            worst = max(worst, _max_distance(ref, nurbs_rows(I)))
+        return worst, big
+    r = 0 if gu.size >= gv.size else 1  # rows: the direction contracted last
+    c = 1 - r
+    gr, gc = (gu, gv) if r == 0 else (gv, gu)
+    tr, groups_r = eg.locate(r, gr)
+    tc, groups_c = eg.locate(c, gc)
+    dirs = (surf._du, surf._dv)
+    hom = surf.poles if surf.weights is None else surf.homogeneous_poles()
+    homc = np.moveaxis(hom, -1, 0)  # (k, nup, nvp)
+    if r == 1:
+        homc = homc.swapaxes(1, 2)
+    homc = np.ascontiguousarray(homc)  # (k, rows' poles, columns' poles)
+    k = homc.shape[0]
+    fr, Nr = dirs[r].basis(gr, 0)
+    fc, Nc = dirs[c].basis(gc, 0)
+    Nr, Nc = Nr[:, 0], Nc[:, 0]
+    span_r, span_c = np.arange(Nr.shape[1]), np.arange(Nc.shape[1])
+    # columns first, for all samples: Bv over every row of poles, Lc per column interval
+    Bv = np.empty((k, homc.shape[1], gc.size))
+    for f, J in _groups(fc):
+        Bv[:, :, J] = homc[:, :, dirs[c].pole_index[f + span_c]] @ Nc[J].T
+    Lc = {ic: eg.matrix(c, ic, tc[J]).T.copy() for ic, J in groups_c}
+    worst, big = 0.0, 0.0
+    for ir, I in groups_r:
+        Lr = eg.matrix(r, ir, tr[I])
+        Q = np.empty((erbs.dim, Lr.shape[1], gc.size))
+        for ic, J in groups_c:
+            Q[:, :, J] = (eg.block(ir, ic) if r == 0 else eg.block(ic, ir, transpose=True)) @ Lc[ic]
+        fI, NI = fr[I], Nr[I]
+        for f, K in _groups(fI):
+            ref = Lr[K] @ Q  # (dim, |K|, columns)
+            got = NI[K] @ Bv[:, dirs[r].pole_index[f + span_r], :]
+            if surf.weights is not None:
+                got = got[:-1] / got[-1:]
+            if scale:
+                big = max(big, float(np.max(ref)), -float(np.min(ref)))
+            worst = max(worst, _max_distance(ref, got, overwrite=True))
+    return worst, big
+
+
+def _max_distance(ref: np.ndarray, got: np.ndarray, overwrite: bool = False) -> float:
+    """max_ij |ref[:, i, j] - got[:, i, j]| (Euclidean, coordinate-first arrays): the squares summed
+    coordinate by coordinate in order (as ``np.linalg.norm``), then one square root of the largest
+    (``overwrite``: ``ref`` is used as the work array); infinite if any value is not finite."""
+    d = np.subtract(ref, got, out=ref if overwrite else None)
+    np.multiply(d, d, out=d)
+    sq = d[0]
+    for k in range(1, d.shape[0]):
+        sq += d[k]
+    worst = float(np.max(sq)) if sq.size else 0.0
+    return math.sqrt(worst) if math.isfinite(worst) else math.inf
 
 
 def _samples(breaks) -> np.ndarray:
@@ -859,7 +1113,7 @@ def _surface_blends(erbs, cells, nu, nv, eu, ev, dd, tolerance, max_degree):
     bv = bu if same else _Blend(erbs.bfunction_v)
     if bu.subs is not None and bv.subs is not None:
         return [bu] * nu, [bv] * nv, None, 0.0
-    diffs = np.array([_cell_diff_bounds(c.ctrl, c.rational) for c in cells]).reshape(nu, nv, 3)
+    diffs = _all_cell_diff_bounds(cells).reshape(nu, nv, 3)
     scale = _pole_scale([c.ctrl[a][b] for c in cells for a in range(2) for b in range(2)])
     margin = _rounding_margin(scale)
     if tolerance <= margin:
@@ -1069,11 +1323,10 @@ def _surface(erbs: ErbsSurface, tolerance: float, max_degree: int, seam: str):
         grids = [(coarse_u, fine_v)]
     measured, count, refs = 0.0, 0, []
     for gu, gv in grids:
-        ref = _erbs_on_grid(erbs, gu, gv)
-        got = _nurbs_on_grid(surf, gu, gv)
-        measured = max(measured, float(np.max(np.linalg.norm(ref - got, axis=-1))))
-        count += ref.shape[0] * ref.shape[1]
-        refs.append(float(np.max(np.abs(ref))))
+        dev, ref_scale = _grid_deviation(erbs, surf, gu, gv, scale=exact)
+        measured = max(measured, dev)
+        count += gu.size * gv.size
+        refs.append(ref_scale)
     if exact:
         return surf, _exact_certificate(tolerance, measured, count, method, np.array(refs))
     eps_u = np.array([bl.eps for bl in BU])[:, None]

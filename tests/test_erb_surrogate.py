@@ -312,3 +312,136 @@ def test_conversion_choice_fewest_poles_and_proven(P, tol):
         assert np.array_equal(s(1.0 - x), 1.0 - s(x))
     with pytest.raises(ValueError, match="local_degree"):
         erb_surrogate(B, tol, 8, local_degree=-1)
+
+
+# ------------------------------------------------------------------------------------------------
+# the shipped table of the default ERB (kernel/data/erb_default_surrogates.npz)
+# ------------------------------------------------------------------------------------------------
+
+# (max_degree, local_degree, k) with tolerance 2^(k/4): one of each construction in the table (least
+# squares, C^(n-1) spline, single polynomial, Hermite interpolation), other budgets, an unreachable one
+RECOMPUTE = [(8, 3, -80), (8, 3, -40), (8, 3, -20), (8, 3, -166), (6, 5, -60), (9, 2, -100), (7, 4, -130),
+             (4, 7, -110)]
+
+
+@pytest.fixture
+def fresh_cache(monkeypatch):
+    """An empty surrogate cache (restored empty afterwards); the table loaded anew."""
+    import kernel.erb_surrogate as es
+
+    es._CACHE.clear()
+    monkeypatch.setattr(es, "_TABLE", None)
+    yield es
+    es._CACHE.clear()
+
+
+def _stored(es, md, ld, k):
+    """The table's answer for (default ERB, 2^(k/4), md, ld): a Surrogate or the unreachable limit."""
+    try:
+        return es.erb_surrogate(ERBFunction(), es.quarter_power(k), md, local_degree=ld)
+    except ToleranceUnreachableError as exc:
+        return exc.limit
+
+
+def test_table_covers_the_converter_budgets(fresh_cache):
+    """Every tolerance the converter can ask for (powers of 2^(1/4) from its 1/8 cap down to the
+    certification floor) with every default budget is stored, and the stored budgets are the converter's."""
+    import kernel.erbs_to_nurbs as e2n
+
+    es = fresh_cache
+    with np.load(es.TABLE_FILE) as z:
+        assert [tuple(b) for b in z["budgets"]] == list(es._table_budgets())
+        assert list(z["exponents"]) == list(es.TABLE_EXPONENTS)
+    assert es.quarter_power(es.TABLE_EXPONENTS[-1]) == e2n.TOLERANCE_B_CAP
+    assert es.quarter_power(es.TABLE_EXPONENTS[0]) >= es.CERT_FLOOR > es.quarter_power(es.TABLE_EXPONENTS[0] - 1)
+    table = es._load_table()
+    for md, ld in es._table_budgets():
+        S = min(2, (md - 1) // 2)
+        for k in es.TABLE_EXPONENTS:
+            tol = es.quarter_power(k)
+            assert tol == 2.0 ** (k / 4.0)
+            assert (tol, md, S, ld) in table and (tol, md, S, -1) in table, (md, ld, k)
+    # the converter's rounding of tolerance_B lands on the table's tolerances
+    rng = np.random.default_rng(7)
+    for budget, sens in zip(10.0 ** rng.uniform(-12, -3, 50), 10.0 ** rng.uniform(-4, 1, 50)):
+        t = e2n._tolerance_b(budget, sens)
+        assert t <= budget / sens and (t == e2n.TOLERANCE_B_CAP or
+                                       t in {es.quarter_power(k) for k in es.TABLE_EXPONENTS} or t < es.CERT_FLOOR)
+
+
+def test_table_entries_recomputed_from_scratch(fresh_cache):
+    """Stored entries equal a computation from scratch (the table switched off): same construction,
+    breakpoints and coefficients, and the same proven bound, so the table cannot silently go stale; the
+    unreachable ones report the same limit."""
+    es = fresh_cache
+    stored = {key: _stored(es, *key) for key in RECOMPUTE}
+    assert all(isinstance(s, float) or s.origin == "table" for s in stored.values())
+    es._CACHE.clear()
+    es._TABLE_ENABLED = False
+    try:
+        for key in RECOMPUTE:
+            s, fresh = stored[key], _stored(es, *key)
+            if isinstance(s, float):
+                assert isinstance(fresh, float) and math.isclose(s, fresh, rel_tol=1e-9), key
+                continue
+            assert fresh.origin == "computed"
+            assert (s.method, s.degree, s.continuity, s.flat_order, s.symmetric, s.n_pieces, s.tolerance) == (
+                fresh.method, fresh.degree, fresh.continuity, fresh.flat_order, fresh.symmetric, fresh.n_pieces,
+                fresh.tolerance), key
+            assert np.allclose(s.breakpoints, fresh.breakpoints, rtol=0, atol=1e-15), key
+            assert np.allclose(s.coefficients, fresh.coefficients, rtol=0, atol=1e-12), key
+            assert math.isclose(s.bound, fresh.bound, rel_tol=1e-9), key
+            assert s.bound <= s.tolerance
+    finally:
+        es._TABLE_ENABLED = True
+    assert {type(s).__name__ for s in stored.values()} == {"Surrogate", "float"}
+    assert {s.method.split(" ")[0] for s in stored.values() if not isinstance(s, float)} == {
+        "lsq-hermite-data", "C^(n-1)", "single", "hermite-interpolation;"}
+
+
+@pytest.mark.parametrize("key", [(8, 3, -80), (8, 3, -40), (9, 2, -100)])
+def test_table_entries_against_mpmath(fresh_cache, key):
+    """Stored surrogates against the mpmath reference: error <= stored bound <= tolerance."""
+    s = _stored(fresh_cache, *key)
+    assert s.origin == "table"
+    assert true_error(DEFAULT, s) <= s.bound <= s.tolerance
+
+
+def test_default_erb_conversion_uses_the_table(fresh_cache):
+    """A default-ERB conversion (surface and curve) computes no surrogate: every one comes from the table;
+    the conversion with the table switched off (all surrogates computed) gives the same NURBS and bound."""
+    from kernel.erbs import BezierLocalCurve, ErbsCurve, ErbsSurface
+    from kernel.erbs_to_nurbs import erbs_to_nurbs
+
+    es = fresh_cache
+
+    def f(u, v, order):
+        out = np.zeros((order + 1, order + 1, 3))
+        out[0, 0] = u, v, 0.0
+        out[1, 0, 0] = out[0, 1, 1] = 1.0
+        for a in range(order + 1):
+            for b in range(order + 1):
+                out[a, b, 2] += 0.3 * (2.0 ** a) * math.sin(2 * u + a * math.pi / 2) * (1.5 ** b) * math.cos(
+                    1.5 * v + b * math.pi / 2)
+        return out
+
+    knots = np.array([0.0, 0.0, 1.0, 2.0, 3.0, 3.0])
+    surface = ErbsSurface.from_function(f, knots, knots, degree=(3, 3))
+    rng = np.random.default_rng(11)
+    base = rng.normal(size=(4, 3))
+    curve = ErbsCurve(knots, [BezierLocalCurve(base + 1e-3 * rng.normal(size=(4, 3))) for _ in range(4)],
+                      ERBFunction())
+    before = dict(es.STATS)
+    got = [erbs_to_nurbs(surface, 1e-7), erbs_to_nurbs(curve, 1e-9)]
+    assert es.STATS["computed"] == before["computed"]
+    assert es.STATS["table"] > before["table"]
+    assert all(s.origin == "table" for s in es._CACHE.values())
+    es._CACHE.clear()
+    es._TABLE_ENABLED = False
+    try:
+        ref = [erbs_to_nurbs(surface, 1e-7), erbs_to_nurbs(curve, 1e-9)]
+    finally:
+        es._TABLE_ENABLED = True
+    assert es.STATS["computed"] > before["computed"]
+    for (n1, c1), (n2, c2) in zip(got, ref):
+        assert np.array_equal(n1.poles, n2.poles) and c1.bound == c2.bound and c1.method == c2.method

@@ -738,6 +738,37 @@ def test_measurement_grid_evaluators_match_pointwise_evaluation():
     assert np.abs(_nurbs_on_grid(surf, gu, gv) - occ).max() <= 1e-12 * _scale(occ)
 
 
+def test_measured_deviation_matches_pointwise_evaluation():
+    """The converter's measured deviation (``_grid_deviation``: ERBS and NURBS separably in blocks, the
+    denser direction contracted last) equals the largest distance between ErbsSurface.evaluate (point by
+    point) and OCC's evaluation of the NURBS on the same grid: patches of one bidegree (separable) and of
+    mixed degrees (cell by cell), both orientations, unsorted samples, a closed direction each way and a
+    rational NURBS (rational B-function); the separable grid evaluator against the pointwise one too."""
+    from kernel.erbs_to_nurbs import _erbs_on_grid, _grid_deviation
+
+    rng = np.random.default_rng(205)
+    cases = [(ERBFunction(), dict(n=(3, 4), deg=(3, 2), spread=1e-2), 1e-6),
+             (ERBFunction(), dict(n=(4, 3), closed=(True, False), deg=(2, 3), spread=1e-2), 1e-6),
+             (RationalBFunction(1), dict(n=(3, 3), closed=(False, True), deg=(2, 2)), 1e-6),
+             (ERBFunction(), dict(n=(3, 3)), 1e-3)]
+    for bf, kw, tol in cases:
+        erbs = _surface(rng, bf, **kw)
+        surf, cert = erbs_to_nurbs(erbs, tol)
+        native = OCP.surface_to_native(surf)
+        (ua, ub), (va, vb) = erbs.domain
+        for nu, nv in ((23, 7), (6, 19)):
+            gu, gv = np.sort(rng.uniform(ua, ub, nu)), rng.uniform(va, vb, nv)
+            uu, vv = np.meshgrid(gu, gv, indexing="ij")
+            ref = erbs.evaluate(uu, vv)
+            occ = OCP.evaluate_surface(native, uu.ravel(), vv.ravel()).reshape(uu.shape + (3,))
+            want = float(np.max(np.linalg.norm(ref - occ, axis=-1)))
+            got, scale = _grid_deviation(erbs, surf, gu, gv, scale=True)
+            assert abs(got - want) <= 1e-12 * _scale(ref), (bf, kw, got, want)
+            assert abs(scale - np.max(np.abs(ref))) <= 1e-13 * _scale(ref)
+            assert np.abs(_erbs_on_grid(erbs, gu, gv) - ref).max() <= 1e-13 * _scale(ref)
+        assert cert.bound <= tol and (cert.exact or cert.measured <= cert.bound)
+
+
 def test_erb_surface_surrogates_per_row_follow_local_difference():
     """Surfaces choose a surrogate per u interval and per v interval (a tensor B-spline shares its knots
     along whole knot lines): rows of cells whose neighbouring local patches nearly agree get a coarser
