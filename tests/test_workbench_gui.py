@@ -401,6 +401,87 @@ def run_edge_blend(doc, cup, rim):
     st["edge_of_the_blend"] = blend_states()
     select()
     FreeCADGui.SendMsgToActiveView("ViewFit")
+    return made
+
+
+def run_corner_options(doc, plain):
+    """Corner blend options: registration, IsActive against the selection (a blend with a corner, whole or by a
+    vertex; not a face of it, a blend without corners or the box), the panel's live preview (a setback too
+    short, then a good one), OK, and Cancel restoring the setback."""
+    stage("corner_selection")
+    from freecad_blendspline.gui import corner_options, edge_blend
+    name = "BlendSpline_CornerOptions"
+    R["corner_registered"] = name in FreeCADGui.listCommands()
+    R["corner_pixmap"] = FreeCADGui.Command.get(name).getInfo().get("pixmap")
+    off = FreeCAD.Vector(0, 70, 0)
+    cb = doc.addObject("Part::Box", "CBox")
+    cb.Length, cb.Width, cb.Height = 10.0, 8.0, 6.0
+    cb.Placement.Base = off
+    doc.recompute()
+    far = FreeCAD.Vector(10, 8, 6) + off
+    edges = [f"Edge{i + 1}" for i, e in enumerate(cb.Shape.Edges)
+             if any((v.Point - far).Length < 1e-9 for v in e.Vertexes)]
+    blend = edge_blend.make_edge_blend(cb, edges, Radius=1.0)
+    doc.recompute()
+    vs = blend.Shape.Vertexes
+    vertex = "Vertex%d" % (1 + min(range(len(vs)), key=lambda i: (vs[i].Point - far).Length))
+    active = lambda: bool(corner_options.COMMANDS[name].IsActive())
+    st = R["corner_states"] = {}
+    select()
+    st["nothing"] = active()
+    select(blend)
+    st["blend"] = active()
+    select(blend, vertex)
+    st["vertex"] = active()
+    select(blend, "Face1")
+    st["face"] = active()
+    select(plain)
+    st["no_corners"] = active()
+    select(cb)
+    st["box"] = active()
+
+    stage("corner_panel")
+    select(blend, vertex)
+    FreeCADGui.runCommand(name)
+    QtGui.QApplication.processEvents()
+    panel = corner_options.ACTIVE
+    p = R["corner_panel"] = {"found": panel is not None, "open": FreeCADGui.Control.activeDialog(),
+                             "rows": [w.text() for w in panel.labels], "focus": panel.focus,
+                             "before": {"methods": list(blend.CornerMethods), "volume": blend.Shape.Volume}}
+    others = [o.Name for o in doc.Objects if o is not blend]
+    panel.fields[0].setText("0.5")   # too short for the transition from radius 1 to the vertex ball 1.5
+    wait_for(lambda: list(blend.CornerSetbacks) == [0.5], 5000)   # the live preview's pause, then its recompute
+    p["bad_preview"] = {"setbacks": list(blend.CornerSetbacks), "state": blend.State, "status": panel.status.text(),
+                        "volume": blend.Shape.Volume}
+    p["bad_accept"] = panel.accept()
+    p["open_after_bad"] = FreeCADGui.Control.activeDialog()
+    p["others_valid"] = all("Invalid" not in doc.getObject(n).State for n in others)
+    panel.fields[0].setText("2")
+    p["good_preview"] = panel.preview()
+    p["row_after_preview"] = panel.labels[0].text()   # the method as it is now
+    p["good_accept"] = panel.accept()
+    p["open_after_good"] = FreeCADGui.Control.activeDialog()
+    p["feature"] = {"state": blend.State, "setbacks": list(blend.CornerSetbacks),
+                    "vertices": [tuple(v) for v in blend.CornerVertices], "methods": list(blend.CornerMethods),
+                    "corners": list(blend.Corners), "volume": blend.Shape.Volume,
+                    "valid": blend.Valid and blend.Shape.isValid()}
+
+    stage("corner_cancel")
+    select(blend)
+    FreeCADGui.runCommand(name)
+    QtGui.QApplication.processEvents()
+    panel = corner_options.ACTIVE
+    c = R["corner_cancel"] = {"shown": panel.fields[0].text(), "focus": panel.focus}
+    panel.fields[0].setText("")
+    panel.default.setText("2.5")
+    c["preview"] = panel.preview()
+    c["preview_setback"] = blend.Setback
+    c["preview_vertices"] = len(blend.CornerVertices)
+    c["reject"] = panel.reject()
+    c["after"] = {"setbacks": list(blend.CornerSetbacks), "setback": blend.Setback, "volume": blend.Shape.Volume,
+                  "state": blend.State, "open": FreeCADGui.Control.activeDialog()}
+    select()
+    FreeCADGui.SendMsgToActiveView("ViewFit")
 
 
 def screenshot(mw, path):
@@ -460,7 +541,8 @@ def run():
 
         run_erbs_tools(mw)
         cup, rim = run_blend_tools(FreeCAD.ActiveDocument)
-        run_edge_blend(FreeCAD.ActiveDocument, cup, rim)
+        plain = run_edge_blend(FreeCAD.ActiveDocument, cup, rim)
+        run_corner_options(FreeCAD.ActiveDocument, plain)
 
         stage("screenshot")
         if SHOT:
@@ -612,7 +694,8 @@ def test_about_command_and_menu(gui_run: dict) -> None:
     assert "BlendSpline" in r["menus"], r["menus"]
     assert "BlendSpline" in r["workbench_menus"], r["workbench_menus"]
     assert r["blendspline_menu"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check", "",
-                                     "Rolling-ball blend", "Max radius", "", "About BlendSpline"]
+                                     "Rolling-ball blend", "Max radius", "Corner blend options", "",
+                                     "About BlendSpline"]
     # exactly one modal dialog: the About box, opened by the command; none from a failure anywhere else
     dialogs = r["dialogs"]
     assert [(d["stage"], d["title"]) for d in dialogs] == [("run_about", "About BlendSpline")], dialogs
@@ -626,6 +709,8 @@ EXPECTED_BLEND_EXCEPTION = "kernel.errors.RadiusTooLargeError'>: "
 EXPECTED_EDGE_FAILURE = "radius 9 is too large"
 #: ... and the ERBS curve panel's balance mu = 0
 EXPECTED_ERBS_FAILURE = "mu must lie in the open interval (0, 1)"
+#: ... and the corner options' setback 0.5, too short for the transition from radius 1 to the vertex ball 1.5
+EXPECTED_CORNER_FAILURE = "folds (its balls are larger than the bend of its spine) with setback 0.5"
 
 
 def traceback_blocks(text: str) -> list[list[str]]:
@@ -649,13 +734,15 @@ def unexpected_tracebacks(text: str) -> list[list[str]]:
     return [b for b in traceback_blocks(text)
             if EXPECTED_EXCEPTION not in b[-1] and not (EXPECTED_BLEND_EXCEPTION in b[-1] and (
                 "radius 6" in b[-1] or EXPECTED_EDGE_FAILURE in b[-1]))
-            and not ("<class 'ValueError'>: " in b[-1] and EXPECTED_ERBS_FAILURE in b[-1])]
+            and not ("<class 'ValueError'>: " in b[-1] and EXPECTED_ERBS_FAILURE in b[-1])
+            and not ("kernel.errors.BadInputError'>: " in b[-1] and EXPECTED_CORNER_FAILURE in b[-1])]
 
 
 def test_no_python_errors_reported(gui_run: dict) -> None:
     """No traceback anywhere, no warning that names BlendSpline, and in FreeCAD's report only the errors of
-    the two failures the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16, the
-    rolling-ball panel's radius 6 above the cup's limit 5, the edge blend's radius 9 on a box edge of limit 8)."""
+    the failures the probe provokes on purpose (the Convert panel's unreachable tolerance 1e-16, the
+    rolling-ball panel's radius 6 above the cup's limit 5, the edge blend's radius 9 on a box edge of limit 8,
+    the ERBS curve's mu = 0, the corner options' setback 0.5)."""
     streams = {"stdout": gui_run["stdout"], "stderr": gui_run["stderr"], "log": gui_run["log"]}
     # FreeCAD 0.20 reports a failing Python feature's exception with its traceback: only that one is expected
     tracebacks = [name for name, s in streams.items() if unexpected_tracebacks(s)]
@@ -666,6 +753,7 @@ def test_no_python_errors_reported(gui_run: dict) -> None:
     expected = {"Err: Recompute failed! Please check report view."}  # FreeCAD's own note on that failure
     unexpected = [line for line in errors if "1e-16" not in line and "largest feasible radius is 5" not in line
                   and EXPECTED_EDGE_FAILURE not in line and EXPECTED_ERBS_FAILURE not in line
+                  and EXPECTED_CORNER_FAILURE not in line
                   and line not in in_traceback | expected]
     assert not unexpected, "\n".join(unexpected) + gui_run["context"]
     # the provoked failure is in the Report view, from the feature and from the panel
@@ -675,6 +763,7 @@ def test_no_python_errors_reported(gui_run: dict) -> None:
     assert any("ERBS curve failed" in line and EXPECTED_ERBS_FAILURE in line for line in errors), errors
     assert any("Rolling-ball blend failed" in line and EXPECTED_EDGE_FAILURE in line
                and "largest feasible radius is 7.99999" in line for line in errors), errors
+    assert any("Corner blend options failed" in line and EXPECTED_CORNER_FAILURE in line for line in errors), errors
     warnings = [line for line in log_lines if line.startswith("Wrn:") and "blendspline" in line.lower()]
     assert not warnings, "\n".join(warnings)
 
@@ -693,7 +782,7 @@ def test_erbs_commands_registered_with_icons(gui_run: dict, repo_root: Path) -> 
         assert path.is_file() and path.suffix == ".svg" and path.resolve().is_relative_to(repo_root), (name, pixmap)
     assert len(set(r["erbs_pixmaps"].values())) == len(ERBS_COMMANDS)  # one icon per command
     assert r["blendspline_toolbar"] == ["ERBS curve", "ERBS surface", "Convert to NURBS", "Deviation check", "",
-                                        "Rolling-ball blend", "Max radius"]
+                                        "Rolling-ball blend", "Max radius", "Corner blend options"]
 
 
 def test_is_active_follows_the_selection(gui_run: dict) -> None:
@@ -847,3 +936,54 @@ def test_edge_blend_task_panel(gui_run: dict) -> None:
     assert abs(e["preview_volume"] - (480 - (1 - math.pi / 4) * 2.25 * 6)) < 1e-9
     assert e["reject"] is True and e["after"]["radius"] == 2.0 and not e["after"]["open"]
     assert abs(e["after"]["volume"] - f["volume"]) < 1e-9 and e["after"]["state"] == ["Up-to-date"]
+
+
+# ------------------------------------------------------------------------------------- corner blend options
+
+
+def test_corner_options_command_follows_the_selection(gui_run: dict, repo_root: Path) -> None:
+    r = gui_run["result"] or {}
+    assert r.get("corner_registered") is True, gui_run["context"]
+    pixmap = Path(r["corner_pixmap"])
+    assert pixmap.name == "BlendSplineCornerOptions.svg" and pixmap.is_file()
+    assert pixmap.resolve().is_relative_to(repo_root)
+    assert r["corner_states"] == {"nothing": False, "blend": True, "vertex": True, "face": False,
+                                  "no_corners": False, "box": False}, r["corner_states"]
+
+
+def test_corner_options_task_panel(gui_run: dict) -> None:
+    """The three edges at the corner (10, 8, 6) of a 10 x 8 x 6 box at radius 1: a sphere octant, listed in
+    the panel (opened from a vertex of the blend: the cursor on that corner).  Setback 0.5 fails in the live
+    preview with the kernel's reason (the panel stays open, every other object valid); setback 2 is
+    accepted: a spherical corner, the volume test_solid_corners' reference three_edge_volume (OCC's default
+    volume rule in the GUI: 1e-7).  Cancel after a preview with a global setback restores the corner's own."""
+    from tests.test_solid_corners import three_edge_volume
+
+    r = gui_run["result"] or {}
+    p = r.get("corner_panel")
+    assert p is not None, gui_run["context"]
+    dims, ones = (10.0, 8.0, 6.0), (1.0, 1.0, 1.0)
+    assert p["found"] and p["open"] and p["focus"] == 0
+    assert p["rows"] == ["(10, 8, 6)  r 1, 1, 1  sphere"], p["rows"]
+    assert p["before"]["methods"] == ["sphere"]
+    assert abs(p["before"]["volume"] - three_edge_volume(dims, ones)) < 1e-7 * 480
+    bad = p["bad_preview"]
+    assert bad["setbacks"] == [0.5] and "Invalid" in bad["state"], bad
+    assert "Failed" in bad["status"] and EXPECTED_CORNER_FAILURE in bad["status"], bad["status"]
+    assert bad["volume"] == p["before"]["volume"]   # the last good shape
+    assert p["bad_accept"] is False and p["open_after_bad"] and p["others_valid"]
+    assert p["good_accept"] is True and not p["open_after_good"]
+    f = p["feature"]
+    assert f["state"] == ["Up-to-date"] and f["valid"] and f["setbacks"] == [2.0]
+    assert f["vertices"] == [[10.0, 8.0, 6.0]] and f["methods"] == ["spherical"]
+    assert "spherical, exact" in f["corners"][0] and f["corners"][0].endswith("setback 2"), f["corners"]
+    assert p["good_preview"] is True and p["row_after_preview"] == "(10, 8, 6)  r 1, 1, 1  spherical"
+    want = three_edge_volume(dims, ones, 2.0)
+    assert abs(want - three_edge_volume(dims, ones)) > 0.01
+    assert abs(f["volume"] - want) < 1e-7 * 480
+    c = r["corner_cancel"]
+    assert c["shown"] == "2" and c["focus"] is None
+    assert c["preview"] is True and c["preview_setback"] == 2.5 and c["preview_vertices"] == 0
+    assert c["reject"] is True and not c["after"]["open"] and c["after"]["state"] == ["Up-to-date"]
+    assert c["after"]["setbacks"] == [2.0] and c["after"]["setback"] == 0.0
+    assert abs(c["after"]["volume"] - f["volume"]) < 1e-9

@@ -34,6 +34,29 @@ name) or moved (same type, direction, adjacent faces and convexity, e.g. after a
 re-targeted and the Report view says so; an edge that cannot be found fails the recompute with a message
 naming it, instead of blending another edge.
 
+**Corner setbacks** (group *Corners*; set them with the *Corner blend options* command,
+:mod:`.corner_options`): at a corner (a vertex where three blended edges end) ``blend_solid``'s ``setback``
+says how far beyond the vertex ball each edge blend ends before its transition begins, and makes the corner a
+spherical corner (:func:`kernel.corner.corner_blend`).  ``CornerVertices`` (points in Base's own coordinates,
+without its Placement) with ``CornerSetbacks`` (one length per point; 0: as if not listed) give setbacks per
+corner; ``Setback`` (0: the kernel's default) is the setback of every corner not listed.  Each point is
+stored with its vertex context in ``CornerSignature`` and found again on every recompute
+(:func:`~.references.find_corner`: the same point, else the corner with the same adjacent faces nearest its
+old place in the bounding box, e.g. after a resize; ``CornerVertices`` is re-targeted and
+``CornerReferences`` says how each was found); a point that is no longer a corner of three blended edges fails
+the recompute naming it, instead of giving its setback to another corner.  Blend_solid is given one
+``{"near": vertex, "setback": s}`` per corner with a setback (the corner's exact vertex, so "nearest" cannot
+pick another), or the one length ``Setback`` when no corner is listed.  A setback the corner cannot take (too
+short for a transition) fails with the kernel's reason.  OCC's fillet (ExactWhenPossible off, or a corner
+whose edges went to the fallback) knows no setbacks: with setbacks given the first warns in the Report view,
+the second fails naming the corner.
+
+Corner results (group *Result*, read-only, one entry per corner built, in ``blend_solid``'s order):
+``CornerPoints`` (vertices, Base's own coordinates), ``CornerRadii`` (three per corner, in the order of the
+corner's edges), ``CornerMethods`` ("sphere", "torus", "spherical"), ``CornerExact``, ``CornerPoles``
+(poles of the corner faces), ``Corners`` (one readable line each: vertex, edges, radii, method, exactness,
+poles, setback).
+
 The shape is computed in the base's own coordinates and placed with the base's Placement: the feature's
 Placement follows its base (as Part's Fillet does) and is overwritten on each recompute.  A failing recompute raises from ``execute``: FreeCAD marks the feature Invalid and
 leaves the document and every other object as they were; the reason (with the largest feasible radius when
@@ -43,6 +66,7 @@ it is known) is in ``Error`` and the Report view.
 from __future__ import annotations
 
 import json
+import math
 import re
 from typing import Any
 
@@ -50,10 +74,10 @@ import FreeCAD
 
 from .base import FeatureTaskPanel
 from .features import _HIDDEN, _OUTPUT, _RO, _add, _Proxy, ViewProviderBlendSpline, feature_kind
-from .references import _resolving, find_solid_edge, local_shape
+from .references import _resolving, corner_points, find_corner, find_solid_edge, fmt_point, local_shape
 
 __all__ = ["FALLBACKS", "make_edge_blend", "edge_radii", "EdgeBlendFeature", "ViewProviderEdgeBlend",
-           "EdgeBlendTaskPanel", "ACTIVE"]
+           "EdgeBlendTaskPanel", "ACTIVE", "add_corner_properties"]
 
 FALLBACKS = ["none", "occ"]
 
@@ -136,12 +160,23 @@ class EdgeBlendFeature(_Proxy):
              "recompute (recorded, same, renumbered, moved)", [], _RO | _OUTPUT)
         _add(obj, "App::PropertyString", "Error", "Base", "Why the last recompute failed (empty when it worked)",
              "", _RO | _OUTPUT)
+        add_corner_properties(obj)
+
+    def onDocumentRestored(self, obj):
+        super().onDocumentRestored(obj)
+        add_corner_properties(obj)   # a document saved before the corner options existed
 
     def onChanged(self, obj, prop):
-        # a new choice by the user: its edges are recorded as they are at the next recompute
-        if prop in ("Base", "Edges") and not getattr(self, "_resolving", False) and "Restore" not in obj.State:
-            if "EdgesSignature" in obj.PropertiesList and obj.EdgesSignature:
-                obj.EdgesSignature = ""
+        # a new choice by the user: its edges / corners are recorded as they are at the next recompute
+        # CornerVertices (a vector list) is read from its own file after the XML: the document's Restoring flag,
+        # not the object's Restore state, tells that apart from a user's change
+        if getattr(self, "_resolving", False) or "Restore" in obj.State or getattr(obj.Document, "Restoring",
+                                                                                   False):
+            return
+        if prop in ("Base", "Edges") and "EdgesSignature" in obj.PropertiesList and obj.EdgesSignature:
+            obj.EdgesSignature = ""
+        if prop in ("Base", "CornerVertices") and "CornerSignature" in obj.PropertiesList and obj.CornerSignature:
+            obj.CornerSignature = ""
 
     def execute(self, obj):
         try:
@@ -168,16 +203,22 @@ class EdgeBlendFeature(_Proxy):
             raise BadInputError(f"{obj.Label}: {base.Label} must be one solid, it has {len(shape.Solids)}")
         edges, names = self._resolve(obj, base, shape)
         radii = edge_radii(obj.Radius, obj.EdgeRadii, len(edges), obj.Label)
+        setback, chosen = self._corner_setbacks(obj, base, shape, edges)
+        corners = ()
         try:
             if obj.ExactWhenPossible:
                 from ..solid import blend_solid
 
                 res = blend_solid(shape, edges, radii, float(obj.Tolerance), backend="freecad",
-                                  fallback=obj.Fallback)
+                                  fallback=obj.Fallback, setback=setback)
                 result, kinds = res.shape, [e.kind for e in res.edges]
                 fallback = [f"Edge{i + 1}" for i in res.fallback_edges]  # indices into shape.Edges
                 valid, volume, tol = bool(res.valid), float(res.volume), float(res.max_tolerance)
+                corners = res.corners
             else:
+                if setback is not None:
+                    FreeCAD.Console.PrintWarning(f"{obj.Label}: ExactWhenPossible is off: OCC's fillet has no "
+                                                 "corner setbacks; Setback and CornerSetbacks are not used\n")
                 result = _occ_blend(shape, edges, radii)
                 kinds, fallback = ["occ fillet"] * len(edges), list(names)
                 valid, volume, tol = bool(result.isValid()), float(result.Volume), float(_max_tolerance(result))
@@ -190,6 +231,8 @@ class EdgeBlendFeature(_Proxy):
             if type(exc).__name__ == "UnsupportedError" and obj.ExactWhenPossible and obj.Fallback == "none":
                 msg += " (set Fallback to occ to give such edges to OCC's fillet)"
             raise type(exc)(f"{obj.Label}: {msg}", limit=exc.limit) from None
+        if obj.ExactWhenPossible:
+            _check_corners_built(obj, base, chosen, corners, fallback, _scale(shape))
         # during a recompute FreeCAD gives the shape the feature's Placement: take the base's first
         obj.Placement = base.Placement
         result.Placement = base.Placement
@@ -197,8 +240,62 @@ class EdgeBlendFeature(_Proxy):
         obj.FallbackEdges = fallback
         obj.Volume = volume
         obj.MaxTolerance = tol
+        _write_corner_results(obj, corners, chosen, float(obj.Setback), _scale(shape))
         obj.Valid = valid and result.isValid()
         obj.Shape = result
+
+    def _corner_setbacks(self, obj, base, shape, edges) -> tuple[Any, list]:
+        """(blend_solid's ``setback``, [(vertex now, setback)] of every corner given one in a list: the listed
+        corners, and with Setback > 0 all the others; [] when ``setback`` is None or the one length Setback):
+        CornerVertices found again (references.find_corner) among the corners of ``edges``; CornerVertices,
+        CornerSignature and CornerReferences updated (module docstring)."""
+        from kernel.errors import BadInputError
+
+        points, values = list(obj.CornerVertices), [float(x) for x in obj.CornerSetbacks]
+        default = float(obj.Setback)
+        if not math.isfinite(default) or default < 0:
+            raise BadInputError(f"{obj.Label}: Setback is {default:g}; it must be > 0 (0: the kernel's default)")
+        if len(values) != len(points):
+            raise BadInputError(f"{obj.Label}: CornerSetbacks has {len(values)} values for {len(points)} "
+                                "CornerVertices (one setback per corner point)")
+        for k, s in enumerate(values):
+            if not math.isfinite(s) or s < 0:
+                raise BadInputError(f"{obj.Label}: CornerSetbacks[{k}] is {s:g}; a setback must be > 0 "
+                                    "(0: as if the corner were not listed)")
+        scale = _scale(shape)
+        corners = [p for p, _ in corner_points(edges, scale)]
+        stored = _stored_corners(obj, len(points))
+        found, sigs, hows = [], [], []
+        for k, (p, s) in enumerate(zip(points, values)):
+            i, ctx, how = find_corner(shape, corners, p, stored[k], f"{obj.Label} (CornerVertices[{k}])",
+                                      base.Label)
+            if any(j == i for j, _ in found):
+                raise BadInputError(f"{obj.Label}: CornerVertices[{k}] {fmt_point(p)} and CornerVertices"
+                                    f"[{[n for n, (j, _) in enumerate(found) if j == i][0]}] are the same corner "
+                                    f"{fmt_point(corners[i])} now; give each corner once")
+            found.append((i, s))
+            sigs.append(ctx)
+            moved = (corners[i] - p).Length > 1e-9 * scale
+            hows.append(f"{fmt_point(corners[i])}: {how}" + (f" (was {fmt_point(p)})" if moved else ""))
+            if moved and how == "moved":
+                FreeCAD.Console.PrintMessage(f"{obj.Label}: {base.Label} changed; the corner chosen at "
+                                             f"{fmt_point(p)} is now at {fmt_point(corners[i])}\n")
+            elif moved:
+                FreeCAD.Console.PrintMessage(f"{obj.Label}: CornerVertices[{k}] {fmt_point(p)} is taken for the "
+                                             f"corner at {fmt_point(corners[i])}\n")
+        with _resolving(obj):
+            now = [FreeCAD.Vector(corners[i]) for i, _ in found]
+            if now != points:
+                obj.CornerVertices = now
+            obj.CornerSignature = json.dumps({"base": base.Name, "corners": sigs}) if points else ""
+            obj.CornerReferences = hows
+        chosen = [(corners[i], s) for i, s in found if s > 0]
+        if not chosen:
+            return (default if default > 0 else None), []
+        listed = {i for i, s in found if s > 0}
+        if default > 0:   # every other corner gets Setback: blend_solid takes one form, so list them all
+            chosen += [(c, default) for j, c in enumerate(corners) if j not in listed]
+        return [{"near": [c.x, c.y, c.z], "setback": s} for c, s in chosen], chosen
 
     def _resolve(self, obj, base, shape) -> tuple[list, list[str]]:
         """The edges Edges means (references.find_solid_edge); Edges and EdgesSignature updated."""
@@ -227,6 +324,86 @@ class EdgeBlendFeature(_Proxy):
         for note in notes:
             FreeCAD.Console.PrintMessage(note + "\n")
         return edges, names
+
+
+def add_corner_properties(obj) -> None:
+    """The corner-setback inputs and the per-corner results (module docstring), where missing."""
+    g = "Corners"
+    _add(obj, "App::PropertyVectorList", "CornerVertices", g, "Corners (vertices where three blended edges "
+         "end, in Base's own coordinates) with a setback of their own; re-found when Base changes")
+    _add(obj, "App::PropertyFloatList", "CornerSetbacks", g, "Setback of each point of CornerVertices (> 0; 0: "
+         "as if not listed)")
+    _add(obj, "App::PropertyFloat", "Setback", g, "Setback of every corner not in CornerVertices: how far "
+         "beyond the vertex ball the edge blends end (0: the kernel's default)", 0.0)
+    _add(obj, "App::PropertyString", "CornerSignature", g, "Contexts of the corner points, to re-find them",
+         "", _HIDDEN | _OUTPUT)
+    r = "Result"
+    _add(obj, "App::PropertyStringList", "CornerReferences", r, "How each point of CornerVertices was found on "
+         "the last recompute (recorded, same, moved)", [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyVectorList", "CornerPoints", r, "Vertex of every corner built (Base's own "
+         "coordinates)", [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyFloatList", "CornerRadii", r, "Radii of the three edges of each corner (three per "
+         "corner)", [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyStringList", "CornerMethods", r, "Construction of each corner: sphere, torus or "
+         "spherical", [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyBoolList", "CornerExact", r, "Every face of the corner is an exact rational patch",
+         [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyIntegerList", "CornerPoles", r, "Poles of each corner's faces", [], _RO | _OUTPUT)
+    _add(obj, "App::PropertyStringList", "Corners", r, "Each corner built: vertex, edges, radii, method, "
+         "exactness, poles, setback", [], _RO | _OUTPUT)
+
+
+def _scale(shape) -> float:
+    return max(float(shape.BoundBox.DiagonalLength), 1e-9)
+
+
+def _stored_corners(obj, n: int) -> list:
+    """The stored context of each of the ``n`` corner points (None: record it), for the current Base only."""
+    if not obj.CornerSignature:
+        return [None] * n
+    data = json.loads(obj.CornerSignature)
+    base = obj.Base
+    if not isinstance(data, dict) or base is None or data.get("base") != base.Name or len(data.get("corners", [])) != n:
+        return [None] * n
+    return list(data["corners"])
+
+
+def _setback_at(chosen, vertex, scale: float) -> float | None:
+    for c, s in chosen:
+        if (c - vertex).Length <= 1e-9 * scale:
+            return s
+    return None
+
+
+def _check_corners_built(obj, base, chosen, corners, fallback, scale: float) -> None:
+    """Every corner given a setback was built by blend_solid (not handed to OCC's fillet, which has none)."""
+    from kernel.errors import UnsupportedError
+
+    built = [FreeCAD.Vector(*c.vertex) for c in corners]
+    for c, s in chosen:
+        if not any((c - v).Length <= 1e-9 * scale for v in built):
+            raise UnsupportedError(
+                f"{obj.Label}: the corner at {fmt_point(c)} with setback {s:g} was not built by BlendSpline (OCC's "
+                f"fillet took {', '.join(f'{base.Label}.{n}' for n in fallback) or 'its edges'}, and it has no "
+                "setbacks); remove its setback, or set Fallback to none to see why it is not supported")
+
+
+def _write_corner_results(obj, corners, chosen, default: float, scale: float) -> None:
+    lines = []
+    for c in corners:
+        v = FreeCAD.Vector(*c.vertex)
+        s = _setback_at(chosen, v, scale)
+        if s is None and default > 0:
+            s = default
+        lines.append(f"{fmt_point(c.vertex)}: {', '.join(f'Edge{i + 1}' for i in c.edges)}, radii "
+                     f"{', '.join(f'{r:g}' for r in c.radii)}; {c.method}, {'exact' if c.exact else 'not exact'}, "
+                     f"{c.poles} poles, setback {'default' if s is None else f'{s:g}'}")
+    obj.CornerPoints = [FreeCAD.Vector(*c.vertex) for c in corners]
+    obj.CornerRadii = [float(r) for c in corners for r in c.radii]
+    obj.CornerMethods = [c.method for c in corners]
+    obj.CornerExact = [bool(c.exact) for c in corners]
+    obj.CornerPoles = [int(c.poles) for c in corners]
+    obj.Corners = lines
 
 
 def _max_tolerance(shape) -> float:

@@ -28,6 +28,18 @@ Two signatures, two resolvers (shared by every feature; none keeps state of its 
 
   A box has one edge per pair of outward face normals, so its edges are found again through any resize and
   renumbering; a cylinder's two rim circles differ by convexity on a boss (the foot is concave).
+* Corners (vertices where three blended edges end; :func:`corner_points`, the grouping of
+  ``freecad_blendspline.solid``) are stored as a point with a *vertex context* (:func:`vertex_context`: the
+  adjacent faces' surface types and outward normals at the vertex, the number of the eight probe directions
+  ``sum_i (+-n_i)`` that point into the material, which tells a convex box corner (1) from a concave one (7)
+  with the same normals, and the point relative to the bounding box).  :func:`find_corner` takes
+
+  1. a corner at the stored point (to 1e-9 of the part's size) when the point was recorded;
+  2. when recording (no context yet): the corner nearest the point, within CORNER_SNAP of the part's size;
+  3. else the corners whose context matches: the one whose relative anchor is nearest, if at most half as
+     far as the next and within MOVE_LIMIT (a box corner is found again through any resize: each of the
+     eight has its own three normals);
+  4. else it fails, naming the point, instead of giving the setback to another corner.
 """
 
 from __future__ import annotations
@@ -40,7 +52,8 @@ from typing import Any
 import FreeCAD
 
 __all__ = ["SIGNATURE_RTOL", "CONTEXT_ATOL", "MOVE_LIMIT", "signature", "signatures_match", "describe", "find_element",
-           "resolve_reference", "local_shape", "solid_edge_signature", "contexts_match", "find_solid_edge"]
+           "resolve_reference", "local_shape", "solid_edge_signature", "contexts_match", "find_solid_edge",
+           "CORNER_SNAP", "corner_points", "vertex_context", "vertex_contexts_match", "find_corner", "fmt_point"]
 
 #: a signature matches when every sample point is this close (relative to the element's size + 1)
 SIGNATURE_RTOL = 1e-7
@@ -48,6 +61,8 @@ SIGNATURE_RTOL = 1e-7
 CONTEXT_ATOL = 1e-6
 #: a moved edge is taken only this near its old place (anchors relative to the bounding box, per axis)
 MOVE_LIMIT = 1.0 / 3.0
+#: a new corner point is taken for the corner nearest it within this fraction of the part's diagonal
+CORNER_SNAP = 1e-3
 
 
 def _elements(shape, kind: str) -> list:
@@ -329,3 +344,120 @@ def find_solid_edge(shape, name: str, stored: dict | None, label: str, base_labe
             f"{MOVE_LIMIT:.2g}); select the edge again")
     i = dist[0][1]
     return edges[i], f"Edge{i + 1}", solid_edge_signature(shape, i), "moved"
+
+
+# ----------------------------------------------------------------------------------- corners of a solid
+
+
+def fmt_point(p) -> str:
+    """"(x, y, z)" with 6 significant digits (freecad_blendspline.solid's format)."""
+    return "(" + ", ".join(f"{float(c):.6g}" for c in p) + ")"
+
+
+def _scale(shape) -> float:
+    return max(float(shape.BoundBox.DiagonalLength), 1e-9)
+
+
+def corner_points(edges, scale: float) -> list[tuple[Any, list[int]]]:
+    """[(vertex point, [positions in ``edges``])] for every vertex where exactly three of the open ``edges``
+    end, in the order first met (points within 1e-9 x ``scale`` are one vertex; ``solid._build``'s rule)."""
+    groups: list[tuple[Any, list[int]]] = []
+    tol = 1e-9 * scale
+    for k, e in enumerate(edges):
+        if e.isClosed():
+            continue
+        for v in e.Vertexes:
+            for point, members in groups:
+                if (point - v.Point).Length <= tol:
+                    members.append(k)
+                    break
+            else:
+                groups.append((v.Point, [k]))
+    return [(p, m) for p, m in groups if len(m) == 3]
+
+
+def vertex_context(shape, point) -> dict:
+    """The context of the vertex of ``shape`` at ``point`` (module docstring): ``faces`` (surface type and
+    unit outward normal at the vertex of each adjacent face), ``octants`` (probe directions into the
+    material; None unless three faces meet there) and ``anchor`` (relative to the bounding box)."""
+    import Part
+
+    tol = 1e-9 * _scale(shape)
+    vertex = next((v for v in shape.Vertexes if (v.Point - point).Length <= tol), None)
+    faces, normals = [], []
+    if vertex is not None:
+        for f in shape.ancestorsOfType(vertex, Part.Face):
+            if any(f.isSame(g) for g in faces):
+                continue
+            faces.append(f)
+            u, v = f.Surface.parameter(point)
+            normals.append(_unit(f.normalAt(u, v)))
+    ctx: dict[str, Any] = {"faces": [{"surface": type(f.Surface).__name__, "normal": n}
+                                     for f, n in zip(faces, normals)], "octants": None}
+    if len(faces) == 3 and shape.Solids:
+        edges = shape.ancestorsOfType(vertex, Part.Edge)
+        step = 1e-3 * min(1.0, min(max(e.Length, 1e-6) for e in edges))
+        inside = 0
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            d = _unit([sum(s * n[i] for s, n in zip(signs, normals)) for i in range(3)])
+            probe = point + FreeCAD.Vector(*[step * x for x in d])
+            inside += bool(shape.isInside(probe, 1e-9, False))
+        ctx["octants"] = inside
+    bb = shape.BoundBox
+    lo, size = (bb.XMin, bb.YMin, bb.ZMin), (bb.XLength, bb.YLength, bb.ZLength)
+    floor = 1e-9 * max(bb.DiagonalLength, 1e-12)
+    ctx["anchor"] = [(float(p) - l) / max(s, floor) for p, l, s in zip(point, lo, size)]
+    return ctx
+
+
+def vertex_contexts_match(a: dict, b: dict) -> bool:
+    """Same adjacent face types with the same outward normals (CONTEXT_ATOL, in any order) and the same
+    octant count; the anchor is not compared (it ranks candidates)."""
+    if len(a["faces"]) != len(b["faces"]) or a["octants"] != b["octants"]:
+        return False
+
+    def same(fa, fb):
+        return fa["surface"] == fb["surface"] and max(abs(x - y) for x, y in zip(fa["normal"], fb["normal"])) \
+            <= CONTEXT_ATOL
+    return any(all(same(fa, fb) for fa, fb in zip(a["faces"], perm)) for perm in itertools.permutations(b["faces"]))
+
+
+def find_corner(shape, corners: list, point, stored: dict | None, label: str, base_label: str):
+    """(index into ``corners``, its context now, how) for the corner chosen at ``point`` with context
+    ``stored`` (None: record it now); ``corners`` are the current corner points (:func:`corner_points`) of
+    ``shape`` (the base object's own coordinates).  ``how``: "recorded", "same" or "moved" (rules 1-3 of the
+    module docstring); raises BadInputError (rule 4)."""
+    from kernel.errors import BadInputError
+
+    scale = _scale(shape)
+    where = fmt_point(point)
+    listing = ", ".join(fmt_point(c) for c in corners) or "none"
+    if not corners:
+        raise BadInputError(f"{label}: a setback is given for the corner at {where}, but no three blended edges "
+                            f"of {base_label} meet at a vertex (corners: none)")
+    dist = sorted(((c - point).Length, i) for i, c in enumerate(corners))
+    if stored is None:
+        if dist[0][0] > CORNER_SNAP * scale:
+            raise BadInputError(
+                f"{label}: no corner of three blended edges of {base_label} at {where} (the nearest is "
+                f"{fmt_point(corners[dist[0][1]])}, {dist[0][0]:.3g} away; the corners: {listing})")
+        i = dist[0][1]
+        return i, vertex_context(shape, corners[i]), "recorded"
+    if dist[0][0] <= 1e-9 * scale:
+        i = dist[0][1]
+        return i, vertex_context(shape, corners[i]), "same"
+    what = f"{label}: the corner chosen at {where} is no longer a corner of three blended edges of {base_label}"
+    cands = [(i, c) for i, c in ((i, vertex_context(shape, p)) for i, p in enumerate(corners))
+             if vertex_contexts_match(stored, c)]
+    if not cands:
+        raise BadInputError(f"{what}, and no corner has its adjacent faces (the corners: {listing}); choose the "
+                            f"corner again")
+    ranked = sorted((math.dist(stored["anchor"], c["anchor"]), i, c) for i, c in cands)
+    if len(ranked) > 1 and not ranked[0][0] <= 0.5 * ranked[1][0]:
+        raise BadInputError(f"{what}: {len(ranked)} corners have its adjacent faces, none clearly nearest its "
+                            f"place; choose the corner again")
+    if ranked[0][0] > MOVE_LIMIT:
+        raise BadInputError(f"{what}: the nearest corner with its adjacent faces ({fmt_point(corners[ranked[0][1]])}) "
+                            f"is {ranked[0][0]:.2g} of the part's size away from its place (more than "
+                            f"{MOVE_LIMIT:.2g}); choose the corner again")
+    return ranked[0][1], ranked[0][2], "moved"
