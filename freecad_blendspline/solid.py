@@ -775,6 +775,10 @@ def _check_setback(setback: Any) -> Any:
     return length(setback, "setback (None, a length, or a list of {'near', 'setback'})")
 
 
+SETBACK_NEAR = 0.05
+"""A per-corner setback's point must lie within this fraction of the model size of its corner."""
+
+
 def _setbacks_at(vertices: Sequence[np.ndarray], setback: Any, scale: float):
     """``vertex -> setback or None`` for the corners at ``vertices`` (:func:`_check_setback`'s forms)."""
     if not isinstance(setback, list):
@@ -783,7 +787,12 @@ def _setbacks_at(vertices: Sequence[np.ndarray], setback: Any, scale: float):
         raise BadInputError("setbacks were given per corner, but no three blended edges meet at a vertex")
     chosen: dict[int, float] = {}
     for k, (p, s) in enumerate(setback):
-        j = int(np.argmin([np.linalg.norm(v - p) for v in vertices]))
+        dist = [float(np.linalg.norm(v - p)) for v in vertices]
+        j = int(np.argmin(dist))
+        if dist[j] > SETBACK_NEAR * scale:
+            raise BadInputError(f"setback spec {k}: no corner of three blended edges near {_fmt(p)} (the nearest is "
+                                f"{_fmt(vertices[j])}, {dist[j]:.6g} away; corners: "
+                                f"{', '.join(_fmt(v) for v in vertices)})")
         if j in chosen:
             raise BadInputError(f"setback specs name the corner at {_fmt(vertices[j])} twice")
         chosen[j] = s

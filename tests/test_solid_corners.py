@@ -600,6 +600,7 @@ def test_setback_per_corner(backend, tmp_path):
     assert_volume(backend, result.shape, float(np.prod(DIMS)), want, tmp_path)
     for bad, words in (([{"near": [0, 0, 0]}], "setback spec 0"),
                        ([{"near": [0, 0, 0], "setback": 2.0}, {"near": [0.1, 0, 0], "setback": 1.0}], "twice"),
-                       ([{"near": [0, 0, float("nan")], "setback": 2.0}], "three finite numbers")):
+                       ([{"near": [0, 0, float("nan")], "setback": 2.0}], "three finite numbers"),
+                       ([{"near": [5, 4, 3], "setback": 2.0}], "no corner of three blended edges near")):
         with pytest.raises(BadInputError, match=words):
             blend_solid(box, specs, radii, setback=bad)
