@@ -6,8 +6,11 @@ the job file's folder.  The blending is :func:`freecad_blendspline.solid.blend_s
 blends; edges it does not support raise ``unsupported`` unless ``fallback`` is ``"occ"``).  The report adds
 ``valid`` (BRepCheck), ``volume``, ``max_edge_tolerance`` and per edge its description, kind (exact
 cylinder, exact torus, exact pipe, fitted, occ fallback), radius, certificate (a fitted blend's is the
-kernel's) and whether the fallback was used.  A variable radius (``radius_law``) is not
-supported yet (exit 2, ``unsupported``).
+kernel's) and whether the fallback was used.  A variable radius: ``{"near": [...], "radius_law": [[s0, r0],
+[s1, r1], ...], "radius_law_points": [[x, y, z], ...]}`` (s the relative arc length from the end where the
+points say it starts; between the pairs OCC's interpolating law, :func:`freecad_blendspline.solid.radius_law`);
+supported on straight edges between two planes ending on planar faces across the edge, reported as
+``fitted`` with the kernel's certificate and the edge's ``radius_law``.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import os
 from typing import Any
 
 from kernel.certify import Certificate
-from kernel.errors import BadInputError, UnsupportedError
+from kernel.errors import BadInputError
 
 from .jobs import JobContext, JobResult, number_field, register_job
 
@@ -52,12 +55,18 @@ def _edges(job: dict, default_radius: float | None) -> tuple[Any, Any]:
     for k, item in enumerate(spec):
         if not isinstance(item, dict) or "near" not in item:
             raise BadInputError(f"edges[{k}] must be an object with 'near' (a point the edge passes nearest)")
-        if "radius_law" in item:
-            raise UnsupportedError(f"edges[{k}]: a variable radius ('radius_law') on solids is not supported yet")
         near = item["near"]
         if (not isinstance(near, list) or len(near) != 3
                 or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in near)):
             raise BadInputError(f"edges[{k}].near must be three finite numbers, got {near!r}")
+        if "radius_law" in item or "radius_law_points" in item:
+            # checked by blend_solid (pairs, points on the edge, direction), which names the edge
+            edges.append({"near": [float(x) for x in near], "radius_law": item.get("radius_law"),
+                          "radius_law_points": item.get("radius_law_points")})
+            if "radius_law" not in item:
+                raise BadInputError(f"edges[{k}]: radius_law_points without a radius_law")
+            radii.append(None)
+            continue
         r = item.get("radius", default_radius)
         if r is None or isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r <= 0:
             raise BadInputError(f"edges[{k}] needs a positive 'radius' (or the job's 'radius'), got {r!r}")
@@ -98,6 +107,7 @@ def job_blend_solid(job: dict, ctx: JobContext) -> JobResult:
 
     per_edge = [{"index": e.index, "edge": e.description, "kind": e.kind, "radius": e.radius,
                  "fallback": e.kind == "occ fallback", "convex": e.convex, "certificate": edge_certificate(e)}
+                | ({} if e.radius_law is None else {"radius_law": [list(pr) for pr in e.radius_law]})
                 for e in result.edges]
     cert = None
     fitted = [e.certificate for e in result.edges if e.certificate is not None]

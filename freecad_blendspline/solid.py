@@ -94,7 +94,14 @@ non-perpendicular planes, corners of torus blends (curved faces), end faces not 
 vertices of more than three faces, open edges with torus blends, open edges with pipe or fitted
 blends (their ends on a face) and pipe or fitted blends meeting other blends at a vertex, pipe
 blends that end inside the faces other than where the surfaces are tangent, tangent chains of
-edges between different faces, variable radius.
+edges between different faces, variable radius other than on a straight edge between two planes
+with end caps, variable radius at a vertex of other blended edges.
+
+Variable radius (:func:`_plan_variable`): an edge spec ``{"near": [...], "radius_law": [[s, r], ...],
+"radius_law_points": [[x, y, z], ...]}`` (JOBS.md ``blend_solid``; the law :func:`radius_law`, OCC's)
+on a straight edge between two planes, both ends on planar faces across the edge: the kernel's
+fitted, certified variable-radius blend; the planes are split along its contacts with the kernel's
+pcurves (step 4b), the end caps along its end sections (in the caps: the law's end slopes are zero).
 """
 
 from __future__ import annotations
@@ -127,7 +134,8 @@ class EdgeBlend:
     """What was done to one edge: its index in the input solid's edge list, its description, the
     radius, ``kind`` ("exact cylinder", "exact torus", "exact pipe", "fitted", or "occ fallback"),
     convexity, ball sides; ``certificate``: the kernel's (kernel.certify.Certificate) for "exact
-    pipe" and "fitted" blends, else None."""
+    pipe" and "fitted" blends, else None; ``radius_law``: the (s, r) pairs of a variable radius (s
+    from the end the law starts at; ``radius`` is then the law's largest value), else None."""
 
     index: int
     description: str
@@ -136,6 +144,7 @@ class EdgeBlend:
     convex: bool | None = None
     ball_side: tuple[int, int] | None = None
     certificate: Any = None
+    radius_law: tuple | None = None
 
     @property
     def exact(self) -> bool | None:
@@ -284,6 +293,28 @@ def _radii(radius: Any, n: int) -> list[float]:
     return out
 
 
+def _radii_for(radius: Any, specs: Sequence, laws: dict) -> list:
+    """:func:`_radii` with the edges carrying a radius law (``laws``) taking None: for them ``radius``
+    (one for all, or their entry in a list, which may be None) is not used; ``radius`` may be None
+    when every edge has a law."""
+    n = len(specs)
+    if radius is None or isinstance(radius, (list, tuple, np.ndarray)):
+        values = [None] * n if radius is None else list(radius)
+        if len(values) != n:
+            raise BadInputError(f"{len(values)} radii for {n} edges")
+    else:
+        values = [radius] * n
+    out = []
+    for (idx, _), r in zip(specs, values):
+        if idx in laws:
+            out.append(None)
+        elif r is None:
+            raise BadInputError(f"edge {idx} has neither a radius nor a radius_law")
+        else:
+            out.append(_radii([r], 1)[0])
+    return out
+
+
 # --------------------------------------------------------------------------- one edge
 
 
@@ -390,6 +421,7 @@ class _Plan:
     certificate: Any = None                             # the kernel's, for pipes and fitted blends
     siblings: list = field(default_factory=list)        # more faces of the same blend (their own plans)
     part_of: Any = None                                 # a sibling's first plan
+    law: Any = None                                     # a variable radius: the NurbsCurve law r(s)
 
 
 def _plan_edge(bk: Any, shape: Any, edge: Any, index: int, name: str, radius: float, tolerance: float,
@@ -823,18 +855,25 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
     markers: list[np.ndarray] = [p.info["mid"] for p in plans]   # points of the material cut away
     for vertex, group in ends:
         markers.append(vertex)
+        varying = [p.name for p, _ in group if p.law is not None]
+        if varying and len(group) > 1:
+            raise UnsupportedError(f"{varying[0]}: its variable radius meets other blended edges at {_fmt(vertex)} "
+                                   f"({', '.join(p.name for p, _ in group if p.name != varying[0])}); corners of "
+                                   "variable-radius blends are not handled yet")
         if len(group) == 1:
             p, k = group[0]
             cyl = p.bf.analytic
+            axis = cyl.frame.z_dir if p.law is None else (p.info["last"] - p.info["first"]) / p.info["length"]
             cap = [f for f in bk.faces(shape) if not _in(bk, f, p.faces) and bk.distance(f, vertex) <= tol_pt]
             if len(cap) != 1:
                 raise UnsupportedError(f"{p.name}: {len(cap)} faces meet it at its end {_fmt(vertex)} (one expected)")
             cq = bk.face_info(cap[0])["quadric"]
-            if not isinstance(cq, Plane) or abs(abs(float(cq.frame.z_dir @ cyl.frame.z_dir)) - 1.0) > 1e-12:
+            if not isinstance(cq, Plane) or abs(abs(float(cq.frame.z_dir @ axis)) - 1.0) > 1e-12:
                 raise UnsupportedError(f"{p.name}: the face at its end {_fmt(vertex)} is not a plane across the "
                                        "edge; only such end caps are handled so far")
-            p.v_range[k] = float((cq.frame.origin - cyl.frame.origin) @ cq.frame.z_dir) / float(
-                cyl.frame.z_dir @ cq.frame.z_dir)
+            if p.law is None:
+                p.v_range[k] = float((cq.frame.origin - cyl.frame.origin) @ cq.frame.z_dir) / float(
+                    cyl.frame.z_dir @ cq.frame.z_dir)
             caps.append((cap[0], p, cq, vertex))
         elif len(group) == 3:
             vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback_of(vertex))
@@ -1268,6 +1307,231 @@ def _on_chain(bk: Any, piece: Any, plans: Sequence[_Plan], scale: float) -> bool
     return False
 
 
+# --------------------------------------------------------------------------- variable radius
+
+
+_LAW_POINT_TOL = 1e-6   # relative to the edge length: a radius_law_points entry off the edge, or off its s
+
+
+def radius_law(pairs: Any, what: str = "radius_law") -> NurbsCurve:
+    """The radius law of ``(s, r)`` pairs on one edge as OCC builds it for
+    ``BRepFilletAPI_MakeFillet::Add(UandR, E)`` on an edge with no constant-radius neighbour
+    (``ChFiDS_FilSpine``'s ``mklaw``: ``Law_Interpol::Set(pairs, 0., 0.)``): the C2 cubic spline through
+    the pairs (knots at the interior s) with zero slope at the first and the last pair, constant before
+    the first s and after the last (``Law_Constant``): a scalar NurbsCurve on [0, 1].  So [[0, 1], [1, 2]]
+    is the smooth step 1 + 3 s^2 - 2 s^3, not a straight ramp; the zero end slopes also put a blend's end
+    sections in the planes normal to the edge at its ends.  BadInputError for fewer than two pairs, s
+    outside [0, 1] or not increasing, r not positive, or a law going to zero or below between pairs."""
+    from scipy.interpolate import make_interp_spline
+
+    from kernel.variable_blend import normalised_law
+
+    if not isinstance(pairs, (list, tuple, np.ndarray)) or len(pairs) < 2:
+        raise BadInputError(f"{what} must be a list of at least two [s, r] pairs, got {pairs!r}")
+    s, r = [], []
+    for k, pr in enumerate(pairs):
+        ok = isinstance(pr, (list, tuple, np.ndarray)) and len(pr) == 2 and all(
+            not isinstance(x, bool) and isinstance(x, (int, float, np.floating)) and math.isfinite(x) for x in pr)
+        if not ok:
+            raise BadInputError(f"{what}[{k}] must be [s, r], two finite numbers, got {pr!r}")
+        if not 0.0 <= pr[0] <= 1.0:
+            raise BadInputError(f"{what}[{k}]: s must be a relative arc length in [0, 1], got {pr[0]!r}")
+        if pr[1] <= 0.0:
+            raise BadInputError(f"{what}[{k}]: the radius must be positive, got {pr[1]!r}")
+        s.append(float(pr[0]))
+        r.append(float(pr[1]))
+    if any(b - a <= 1e-9 for a, b in zip(s, s[1:])):
+        raise BadInputError(f"{what}: the s values must increase (by more than 1e-9), got {s}")
+    spl = make_interp_spline(s, r, k=3, bc_type=([(1, 0.0)], [(1, 0.0)]))
+    knots, poles = list(spl.t), list(spl.c)
+    if s[0] > 0.0:   # a constant piece joined at s0 (both sides have slope 0 there: C1)
+        knots, poles = [0.0] * 4 + knots[1:], [r[0]] * 3 + poles
+    if s[-1] < 1.0:
+        knots, poles = knots[:-1] + [1.0] * 4, poles + [r[-1]] * 3
+    distinct, mults = np.unique(np.asarray(knots), return_counts=True)
+    law = NurbsCurve(3, distinct, mults, np.asarray(poles, dtype=float)[:, None], None)
+    try:
+        return normalised_law(law)
+    except BadInputError as exc:
+        raise BadInputError(f"{what}: {exc} (the interpolating spline overshoots between the pairs)") from None
+
+
+def _edge_law(bk: Any, edge: Any, spec: dict, name: str) -> tuple[NurbsCurve, np.ndarray, tuple]:
+    """(law, the vertex where s = 0, the pairs) of an edge spec with ``radius_law`` and
+    ``radius_law_points`` (JOBS.md ``blend_solid``): each point must lie on the edge (to
+    ``_LAW_POINT_TOL`` of its length) at relative arc length s from one of its ends, the same end
+    for every point: that end is s = 0."""
+    pairs = spec["radius_law"]
+    law = radius_law(pairs, f"{name}: radius_law")
+    points = spec.get("radius_law_points")
+    if points is None:
+        raise BadInputError(f"{name}: a radius_law needs radius_law_points (the point of the edge where each "
+                            "radius applies), so that the direction along the edge is unambiguous")
+    pts = np.asarray(points, dtype=float) if isinstance(points, (list, tuple)) else np.empty((0,))
+    if pts.ndim != 2 or pts.shape != (len(pairs), 3) or not np.all(np.isfinite(pts)):
+        raise BadInputError(f"{name}: radius_law_points must be {len(pairs)} points [x, y, z], one per "
+                            f"radius_law pair, got {points!r}")
+    info = bk.edge_info(edge)
+    if info["kind"] != "line":
+        raise UnsupportedError(f"{name}: a variable radius is handled on straight edges only so far")
+    a, b = info["first"], info["last"]
+    length = float(np.linalg.norm(b - a))
+    d = (b - a) / length
+    tol = _LAW_POINT_TOL * length
+    s_of = []
+    for j, p in enumerate(pts):
+        t = float((p - a) @ d)
+        off = float(np.linalg.norm(p - a - t * d))
+        if off > tol or t < -tol or t > length + tol:
+            raise BadInputError(f"{name}: radius_law_points[{j}] {_fmt(p)} is not on the edge (its distance "
+                                f"{bk.distance(edge, p):.6g} > {tol:.3g})")
+        s_of.append(t / length)
+    s = np.array([float(pr[0]) for pr in pairs])
+    s_of = np.array(s_of)
+    for start, rel in ((a, s_of), (b, 1.0 - s_of)):
+        if float(np.max(np.abs(rel - s))) <= _LAW_POINT_TOL:
+            return law, start, tuple((float(x), float(y)) for x, y in pairs)
+    raise BadInputError(f"{name}: radius_law_points are at relative arc lengths {np.round(s_of, 9).tolist()} from "
+                        f"its end {_fmt(a)}, which matches the law's s {s.tolist()} from neither end")
+
+
+def _laws_of(bk: Any, shape: Any, edges: Any, specs: Sequence, names: dict) -> dict:
+    """``index -> (law, start vertex, pairs)`` for the edge specs carrying a ``radius_law``."""
+    raw = [edges] if isinstance(edges, dict) or not isinstance(edges, (list, tuple)) else list(edges)
+    all_edges = bk.edges(shape)
+    out = {}
+    for spec, (idx, _) in zip(raw, specs):
+        if isinstance(spec, dict) and "radius_law" in spec:
+            out[idx] = _edge_law(bk, all_edges[idx], spec, names[idx])
+        elif isinstance(spec, dict) and "radius_law_points" in spec:
+            raise BadInputError(f"{names[idx]}: radius_law_points without a radius_law")
+    return out
+
+
+def _law_max(law: NurbsCurve) -> float:
+    return float(np.max(law.evaluate(np.linspace(0.0, 1.0, 2001))[:, 0]))
+
+
+def _scaled_law(law: NurbsCurve, t: float) -> NurbsCurve:
+    return NurbsCurve(law.degree, law.knots, law.mults, np.asarray(law.poles) * t, law.weights)
+
+
+def _snap_ends(bf: BlendFace, quadrics: Sequence[Any], ends: Sequence[np.ndarray], d: np.ndarray,
+               limit: float, name: str) -> tuple[BlendFace, float]:
+    """The blend face with its end sections (first and last pole rows across the edge) moved along the
+    edge direction ``d`` onto the planes normal to it through the edge's ends, nearer end first (the
+    least-squares fit leaves them off by its error: 4e-8 at tolerance 1e-6); the contacts and
+    pcurves anew from the moved surface.  The planes contain ``d``, so the contacts stay on them.  A
+    rational surface moves by at most the largest pole move (a convex combination of its poles);
+    that move is returned.  UnsupportedError when it exceeds ``limit``."""
+    from kernel.pcurves import pcurve_on_quadric
+    from kernel.rolling_ball import iso_curve
+
+    surf = bf.surface
+    poles = np.array(surf.poles, dtype=float)
+    moved = 0.0
+    for row in (0, -1):
+        centre = poles[row].reshape(-1, 3).mean(axis=0)
+        end = min(ends, key=lambda e: float(np.linalg.norm(centre - e)))
+        off = (poles[row] - end) @ d
+        moved = max(moved, float(np.max(np.abs(off))))
+        poles[row] = poles[row] - off[..., None] * d
+    if moved > limit:
+        raise UnsupportedError(f"{name}: the variable blend's end sections are {moved:.3g} from the planes normal to "
+                               f"the edge at its ends (more than {limit:.3g})")
+    surf = NurbsSurface(surf.degree, surf.knots_u, surf.mults_u, surf.knots_v, surf.mults_v, poles, surf.weights)
+    contacts = (iso_curve(surf, bf.across, False), iso_curve(surf, bf.across, True))
+    pcs = [pcurve_on_quadric(c, q) for c, q in zip(contacts, quadrics)]
+    return BlendFace(surf, bf.kind, False, bf.across, bf.spine, contacts, None, None, False,
+                     (pcs[0][0], pcs[1][0]), (pcs[0][1], pcs[1][1])), moved
+
+
+def _plan_variable(bk: Any, shape: Any, edge: Any, index: int, name: str, law: NurbsCurve, start: np.ndarray,
+                   tolerance: float, scale: float) -> _Plan:
+    """A straight edge between two planes with a radius law (s = 0 at ``start``): the kernel's fitted,
+    certified variable-radius blend (:func:`kernel.variable_blend.variable_rolling_ball_blend`), its
+    edge traced inside the solid's box clipped, along the edge's main axis, exactly at the edge's ends
+    (so the law's s is the edge's relative arc length); its end sections snapped onto the planes
+    normal to the edge at its ends (:func:`_snap_ends`); its contacts on the two faces, else
+    RadiusTooLargeError with the largest law maximum for which they are (the law scaled by t: on two
+    planes the contacts move along fixed directions from the edge in proportion to r)."""
+    info = bk.edge_info(edge)
+    faces = bk.edge_faces(shape, edge)
+    if len(faces) != 2:
+        raise UnsupportedError(f"{name}: it bounds {len(faces)} face(s), not two (a seam or free edge)")
+    quadrics = _face_quadrics(bk, faces, name)
+    if info["kind"] != "line" or not all(isinstance(q, Plane) for q in quadrics):
+        raise UnsupportedError(f"{name}: a variable radius is handled on straight edges between two planes only "
+                               "so far")
+    mid = info["mid"]
+    convex, sides = _sides(bk, shape, faces, quadrics, mid, scale, name)
+    a, b = info["first"], info["last"]
+    d = (b - a) / np.linalg.norm(b - a)
+    rmax = _law_max(law)
+    lo, hi = bk.bounding_box(shape)
+    pad = 0.25 * scale + 2.0 * rmax
+    lo, hi = np.array(lo - pad, dtype=float), np.array(hi + pad, dtype=float)
+    j = int(np.argmax(np.abs(d)))
+    lo[j], hi[j] = min(a[j], b[j]), max(a[j], b[j])
+    try:
+        blend = rolling_ball_blend(quadrics, law, sides, bounds=(lo, hi), near=mid, tolerance=tolerance,
+                                   law_start=start)
+    except BlendSplineError as exc:
+        raise type(exc)(f"{name}: {exc}", limit=getattr(exc, "limit", None)) from None
+    bf = _pick_face(blend, mid)
+    end = b if np.linalg.norm(start - a) <= np.linalg.norm(start - b) else a
+    spine_ends = bf.spine.evaluate(np.array(bf.spine.domain))
+    if float(np.linalg.norm((spine_ends[0] - start) @ d)) > 1e-6 * scale or \
+            float(np.linalg.norm((spine_ends[1] - end) @ d)) > 1e-6 * scale:
+        raise UnsupportedError(f"{name}: the kernel's variable blend does not run from end to end of the edge")
+    bf, moved = _snap_ends(bf, quadrics, (a, b), d, max(tolerance, 1e-9 * scale), name)
+    cert = blend.certificate
+    if max(bf.pcurve_deviation) > _PCURVE_LIMIT:
+        raise UnsupportedError(f"{name}: the kernel's pcurves of the variable blend's contacts are "
+                               f"{max(bf.pcurve_deviation):.3g} from the contacts (limit {_PCURVE_LIMIT:g})")
+    # the contacts on the two faces at samples and where the law is largest
+    grid = np.linspace(0.0, 1.0, 2001)
+    u = np.unique(np.concatenate([np.linspace(0.0, 1.0, 101), [grid[int(np.argmax(law.evaluate(grid)[:, 0]))]]]))
+    feet, offs = [], []
+    for c in bf.contacts:
+        pts = c.evaluate(c.domain[0] + (c.domain[1] - c.domain[0]) * u)
+        e = a + np.outer((pts - a) @ d, d)
+        feet.append(e)
+        offs.append(pts - e)
+    tol_on = 1e-9 * scale
+
+    def on_faces(t: float) -> bool:
+        return all(bk.distance(f, p) <= tol_on for f, e, o in zip(faces, feet, offs) for p in e + t * o)
+
+    if not on_faces(1.0):
+        lo_t, hi_t = 0.0, 1.0
+        while hi_t - lo_t > 1e-10:
+            m = 0.5 * (lo_t + hi_t)
+            lo_t, hi_t = (m, hi_t) if on_faces(m) else (lo_t, m)
+        raise RadiusTooLargeError(
+            f"{name}: the radius law (largest radius {rmax:g}) is too large (the blend's contact runs off a face "
+            f"next to the edge); the largest feasible law is this one scaled by {lo_t:.8g} (largest radius "
+            f"{lo_t * rmax:.8g})", limit=lo_t * rmax)
+    from kernel.certify import Certificate
+    from kernel.variable_blend import variable_envelope_error
+    err, ns = variable_envelope_error(bf.surface, quadrics, law, sides, (513, 33))
+    cert = Certificate(tolerance, cert.bound + moved + 2.0 * max(0.0, err - cert.measured), max(cert.measured, err),
+                       cert.samples + ns, cert.method + f"; end sections moved onto the planes normal to the edge at "
+                       f"its ends by at most {moved:.3g} (added to the bound), re-measured {err:.3g} on 513 x 33")
+    plan = _Plan(index, name, rmax, dict(info), faces, quadrics, convex, sides, bf, "fitted")
+    plan.certificate, plan.law = cert.require(), law
+    return plan
+
+
+def _plan_one(bk: Any, shape: Any, edge: Any, index: int, name: str, radius: Any, law: Any, tolerance: float,
+              scale: float) -> _Plan:
+    """:func:`_plan_variable` for an edge with a radius law (``law``: (law, start, pairs)), else
+    :func:`_plan_edge`."""
+    if law is not None:
+        return _plan_variable(bk, shape, edge, index, name, law[0], law[1], tolerance, scale)
+    return _plan_edge(bk, shape, edge, index, name, radius, tolerance, scale)
+
+
 # --------------------------------------------------------------------------- entry points
 
 
@@ -1295,16 +1559,17 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
     if bk.solid_count(native) != 1:
         raise BadInputError(f"the input must be one solid, it has {bk.solid_count(native)}")
     specs = _resolve_edges(bk, native, edges)
-    radii = _radii(radius, len(specs))
     all_edges = bk.edges(native)
     names = {i: describe_edge(bk, all_edges[i], i) for i, _ in specs}
+    laws = _laws_of(bk, native, edges, specs, names)
+    radii = _radii_for(radius, specs, laws)
     scale = _scale_of(bk, native)
     plans, fallbacks, records = [], [], {}
     for (idx, _), r in track(list(zip(specs, radii)), "blending edges"):
-        if _in_chain(plans, idx, r, names[idx]):
+        if _in_chain(plans, idx, r if r is not None else _law_max(laws[idx][0]), names[idx]):
             continue
         try:
-            plan = _plan_edge(bk, native, all_edges[idx], idx, names[idx], r, tolerance, scale)
+            plan = _plan_one(bk, native, all_edges[idx], idx, names[idx], r, laws.get(idx), tolerance, scale)
             plans += [plan] + plan.siblings
         except UnsupportedError:
             if fallback != "occ":
@@ -1319,16 +1584,21 @@ def blend_solid(shape: Any, edges: Any, radius: Any, tolerance: float = 1e-6, ba
         except UnsupportedError as exc:
             if fallback != "occ":
                 if not fallbacks:   # each edge alone is feasible: do the blends get in each other's way?
-                    _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc)
+                    _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc,
+                                          laws)
                 raise
             fallbacks = sorted(fallbacks + [(i, p.radius) for p in plans for i in _members(p, names)])
             plans, current, built_corners = [], native, []
     for p in plans:
         for i in _members(p, names):
-            records[i] = EdgeBlend(i, names[i], p.radius, p.kind, p.convex, p.sides, p.certificate)
+            records[i] = EdgeBlend(i, names[i], p.radius, p.kind, p.convex, p.sides, p.certificate,
+                                   laws[i][2] if i in laws else None)
     corners = tuple(_corner_record(vc) for vc in built_corners)
     mids = dict(specs)
     for idx, r in fallbacks:   # OCC's fillet on the edges we do not build, found again by their midpoints
+        if idx in laws:
+            raise UnsupportedError(f"{names[idx]}: the OCC fallback takes constant radii only; its radius law "
+                                   "is not handed to OCC")
         current = bk.occ_fillet(current, [_edge_at(bk, current, mids[idx])], r)
         records[idx] = EdgeBlend(idx, names[idx], r, "occ fallback")
     if fallbacks:
@@ -1347,7 +1617,8 @@ if that fails too the failure is not one of overlapping blends (the original err
 OVERLAP_RTOL = 1e-6
 
 
-def _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc) -> None:
+def _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance, scale, setback, exc,
+                          laws=None) -> None:
     """Blends that are each feasible but fail together (their contacts run into each other on a shared
     face, their corners collide): the largest common scale t of the radii for which the whole set builds
     and checks (bisection on t in [OVERLAP_PROBE, 1], assuming smaller radii are feasible when larger
@@ -1357,9 +1628,12 @@ def _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance,
         plans: list = []
         try:
             for (idx, _), r in zip(specs, radii):
+                law = (laws or {}).get(idx)
+                if law is not None:   # a variable radius: its law scaled
+                    r, law = _law_max(law[0]), (_scaled_law(law[0], t), law[1], law[2])
                 if _in_chain(plans, idx, r * t, names[idx]):
                     continue
-                plan = _plan_edge(bk, native, all_edges[idx], idx, names[idx], r * t, tolerance, scale)
+                plan = _plan_one(bk, native, all_edges[idx], idx, names[idx], r * t, law, tolerance, scale)
                 plans += [plan] + plan.siblings
             _check(bk, _build(bk, native, plans, scale, setback), "probe")
         except BlendSplineError:
@@ -1375,6 +1649,7 @@ def _raise_if_overlapping(bk, native, specs, radii, all_edges, names, tolerance,
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if works(mid) else (lo, mid)
     which = ", ".join(names[i] for i, _ in specs)
+    radii = [_law_max(laws[i][0]) if laws and i in laws else r for (i, _), r in zip(specs, radii)]
     big = max(radii)
     fitting = ", ".join(f"{r * lo:.7g}" for r in radii)
     raise RadiusTooLargeError(

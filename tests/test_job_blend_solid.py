@@ -62,7 +62,7 @@ def test_one_edge_near_a_point_and_errors(tmp_path):
     assert proc.returncode == 2 and report["error"]["kind"] == "radius_too_large"
     assert "edge" in report["error"]["message"] and report["error"]["limit"] is not None
     for bad, kind in ((dict(base, input="missing.step", radius=1.0), "bad_input"),
-                      (dict(base, edges=[{"near": [5, 0, 0], "radius_law": [[0, 1], [1, 2]]}]), "unsupported"),
+                      (dict(base, edges=[{"near": [5, 0, 0], "radius_law": [[0, 1], [1, 2]]}]), "bad_input"),   # no points
                       (dict(base, edges="all"), "bad_input")):
         proc, report, _ = run_cli(tmp_path, bad, name="bad")
         assert proc.returncode == 2 and report["error"]["kind"] == kind, report["error"]
