@@ -2,7 +2,7 @@
 (``bench/RESULTS_*.md``), followed by those tables.
 
 By default nothing is rerun: the stored ``RESULTS_*.md`` are read.  ``--run NAME ...`` reruns the named
-benchmarks first (``fast``: blends, blend_pairs, corners, bfunctions, under a few minutes together;
+benchmarks first (``fast``: blends, blend_pairs, corners, solids, bfunctions, a few minutes together;
 ``all``: also the slow erbs_to_nurbs (about 12 minutes) and the long fuzz run (about 8 minutes)), each
 with the arguments its stored table records (e.g. ``bench_blend_pairs.py 4``), else its defaults.
 
@@ -10,8 +10,10 @@ Summary columns, per benchmark and measure: the cases, how many meet the goal (o
 over cases of the ratio OCC / ours of that measure (above 1: ours is smaller, i.e. better), the median
 ratio of poles OCC / ours where both are B-splines, the geometric mean of the time ratio ours / OCC.
 Goals: envelope error <= 1e-6 (the job's default tolerance) for blends; for corners the issue's gap
-<= 1e-7 and tangent-plane jump <= 0.01 degrees; for ERBS to NURBS the requested tolerance (ours: the
-proven bound; OCC: its measured deviation, it proves none).
+<= 1e-7 and tangent-plane jump <= 0.01 degrees; for blended solids a valid closed solid whose faces do
+not cross each other, and on it the blend faces' envelope error <= 1e-6 and G1 jump <= 0.01 degrees
+(ratios and times over the cases where both results are such solids); for ERBS to NURBS the requested
+tolerance (ours: the proven bound; OCC: its measured deviation, it proves none).
 
 Run: ``.venv/bin/python bench/summary.py [--run fast|all|NAME ...]`` (``make bench`` = ``--run fast``).
 """
@@ -148,6 +150,28 @@ def _erbs_rows(header, rows) -> list[Row]:
                 median([ratio(poles(r[op]), poles(r[up]), 1.0) for r in rows]), math.nan)]
 
 
+def _solid_rows(header, rows) -> list[Row]:
+    """bench_solids: a valid closed solid whose faces do not cross each other, then envelope error and G1
+    jump of its blend faces (a side that raised or returned such a bad solid meets no goal)."""
+    uv, ov, ub, ob = (col(header, h) for h in ("ours valid", "OCC valid", "ours bopcheck", "OCC bopcheck"))
+    up, op, ut, ot = (col(header, h) for h in ("ours poles", "OCC poles", "ours s", "OCC s"))
+    ours_ok = [r[uv] == "True" and r[ub] != "SELF-INTERSECTING" for r in rows]
+    occ_ok = [r[ov] == "True" and r[ob] != "SELF-INTERSECTING" for r in rows]
+    both = [r for r, a, b in zip(rows, ours_ok, occ_ok) if a and b]
+    pole_ratio = median([ratio(poles(r[op]), poles(r[up]), 1.0) for r in both])
+    time_ratio = geomean([ratio(num(r[ut]), num(r[ot]), 1e-4) for r in both])
+    out = [Row("valid closed solid", "valid, 1 solid, 0 free edges, no self-interference", len(rows), sum(ours_ok),
+               sum(occ_ok), math.nan, pole_ratio, time_ratio)]
+    for measure, goal, floor, name in (("envelope error", 1e-6, 1e-16, "envelope error"),
+                                       ("G1 jump (deg)", 0.01, 1e-12, "G1 (deg)")):
+        uc, oc = col(header, f"ours {name}"), col(header, f"OCC {name}")
+        out.append(Row(measure, f"<= {goal:g}", len(rows),
+                       sum(1 for r, a in zip(rows, ours_ok) if a and num(r[uc]) <= goal),
+                       sum(1 for r, b in zip(rows, occ_ok) if b and num(r[oc]) <= goal),
+                       median([ratio(num(r[oc]), num(r[uc]), floor) for r in both]), pole_ratio, time_ratio))
+    return out
+
+
 def _fuzz_line(text: str) -> str:
     m = re.search(r"^fuzz: .*$", text, re.M)
     return m.group(0) if m else "no fuzz summary line found"
@@ -176,6 +200,8 @@ BENCHES = [
     Bench("blend_pairs", "bench_blend_pairs.py", "RESULTS_blend_pairs.md", False,
           "Rolling-ball blends, seeded set over the 15 quadric pairs", _blend_rows, default_args=("4",)),
     Bench("corners", "bench_corners.py", "RESULTS_corners.md", False, "Corner blends (3 to 6 edges)", _corner_rows),
+    Bench("solids", "bench_solids.py", "RESULTS_solids.md", False, "Blended solids against OCC's fillet",
+          _solid_rows),
     Bench("erbs_to_nurbs", "bench_erbs_to_nurbs.py", "RESULTS_erbs_to_nurbs.md", True,
           "ERBS to NURBS against OCC's fitting", _erbs_rows),
     Bench("bfunctions", "bench_bfunctions.py", "RESULTS_bfunctions.md", False, "ERB evaluation throughput",
