@@ -837,6 +837,22 @@ def _setbacks_at(vertices: Sequence[np.ndarray], setback: Any, scale: float):
     return at
 
 
+def _keep_gap(plans: Sequence[_Plan], scale: float) -> float:
+    """How far a piece of a split face must stay from the cut-away points (edge midpoints, vertices) to
+    be kept: 1e-3 r, but at most a quarter of how deep a blend between two planes cuts at the vertex,
+    r (1 / cos a - 1) with 2a the angle between the planes' normals (near-tangent planes: a cylinder
+    blend of 175 degree faces cuts only 1e-3 r deep), and at least 1e-9 of the model size."""
+    gaps = []
+    for p in plans:
+        g = 1e-3 * p.radius
+        if len(p.quadrics) == 2 and all(isinstance(q, Plane) for q in p.quadrics):
+            c = min(1.0, abs(float(p.quadrics[0].frame.z_dir @ p.quadrics[1].frame.z_dir)))
+            a = 0.5 * math.acos(c)
+            g = min(g, 0.25 * p.radius * (1.0 / math.cos(a) - 1.0))
+        gaps.append(g)
+    return max(min(gaps), 1e-9 * scale)
+
+
 def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: Any = None,
            corners_out: list | None = None) -> Any:
     """The new solid: blend faces, corner faces, the split adjacent faces and end caps, sewn; the
@@ -934,7 +950,7 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
             if len(pieces) != len(cuts) + 1:
                 raise UnsupportedError(f"{p.name}: cutting its blend at the mitre gave {len(pieces)} pieces")
             p.blend_face = min(pieces, key=lambda f: bk.distance(f, p.info["mid"]))
-    gap = 1e-3 * min(p.radius for p in plans)
+    gap = _keep_gap(plans, scale)
     out = []
     for face in bk.faces(shape):
         # split along the blend faces' own boundary edges (module docstring, step 4)

@@ -543,3 +543,38 @@ def test_overlapping_blends_report_their_combined_limit(backend, tmp_path):
     result = blend_solid(box, vertical, r)
     assert_sound(backend, result.shape)
     assert_volume(backend, result.shape, A * B * C, -4 * (1 - math.pi / 4) * r * r * C, tmp_path)
+
+
+def make_roof(backend, dihedral_deg, half=10.0, wall=5.0, depth=10.0):
+    """A block 2 half wide, extruded along y by ``depth``, whose top is two planes meeting along a ridge
+    (x = 0) at the interior dihedral angle ``dihedral_deg``; (solid, ridge height, profile area)."""
+    rise = half * math.tan(math.radians(0.5 * (180.0 - dihedral_deg)))
+    profile = [(-half, 0.0), (half, 0.0), (half, wall), (0.0, wall + rise), (-half, wall)]
+    area = 2 * half * wall + half * rise
+    if backend.name == "ocp":
+        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakePolygon
+        from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+        from OCP.gp import gp_Pnt, gp_Vec
+        poly = BRepBuilderAPI_MakePolygon()
+        for x, z in profile:
+            poly.Add(gp_Pnt(x, 0.0, z))
+        poly.Close()
+        face = BRepBuilderAPI_MakeFace(poly.Wire(), True).Face()
+        return BRepPrimAPI_MakePrism(face, gp_Vec(0.0, depth, 0.0)).Shape(), wall + rise, area
+    import FreeCAD
+    import Part
+    wire = Part.makePolygon([FreeCAD.Vector(x, 0.0, z) for x, z in profile + profile[:1]])
+    return Part.Face(wire).extrude(FreeCAD.Vector(0.0, depth, 0.0)), wall + rise, area
+
+
+@pytest.mark.parametrize("dihedral", [175.0, 179.5])
+def test_near_tangent_ridge(backend, tmp_path, dihedral):
+    """A ridge of nearly tangent planes (OCC refuses above 174.27 degrees, anchors.md complaint 9): the
+    exact cylinder fillet, r = 10; removed area per unit length r^2 (tan a - a), a half the turn."""
+    solid0, top, area = make_roof(backend, dihedral)
+    r, depth = 10.0, 10.0
+    result = blend_solid(solid0, [{"near": [0.0, 0.5 * depth, top]}], r)
+    assert_sound(backend, result.shape)
+    a = math.radians(0.5 * (180.0 - dihedral))
+    assert_volume(backend, result.shape, area * depth, -r * r * (math.tan(a) - a) * depth, tmp_path)
+    assert [e.kind for e in result.edges] == ["exact cylinder"]
