@@ -248,8 +248,9 @@ def run_job(job: Any, ctx: JobContext, out_path: str | None) -> tuple[int, dict]
     except BlendSplineError as exc:
         code = 2
         report["error"] = _error(exc.kind, str(exc), exc.limit)
-    except (ValueError, KeyError, TypeError) as exc:
-        # validation errors of the kernel's value types are bad input by contract (they name the field)
+    except (ValueError, KeyError, TypeError, OverflowError) as exc:
+        # validation errors of the kernel's value types are bad input by contract (they name the field);
+        # OverflowError: an integer literal too large for a float (JSON reads 1000...0 as an int)
         code = 2
         msg = str(exc) if not isinstance(exc, KeyError) else f"missing field {exc}"
         report["error"] = _error("bad_input", msg)

@@ -887,7 +887,8 @@ def _curve_max(offsets: tuple[Quadric, Quadric], branch: SpineBranch, f, rounds:
 
 
 def general_max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int], bounds: Any, near: Any = None,
-                       start: float | None = None, rel_tol: float = 1e-6) -> float | None:
+                       start: float | None = None, rel_tol: float = 1e-6,
+                       start_feasible: bool = False) -> float | None:
     """The largest radius for which :func:`general_feasibility` holds (the spine exists in the
     bounds, meets the offsets' tangency nowhere, stays at the radius from both quadrics, has
     ``radius * curvature < 1`` and section arcs below 180 degrees), to ``rel_tol`` relative (the
@@ -896,7 +897,8 @@ def general_max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int], bo
     is closed in by regula falsi on the feasibility margin (bisection where it has no slope); None
     when it stays feasible up to twice the box diagonal, 0.0 when no radius down to 1e-9 of it is.  Each radius after the first is traced from the points of
     the last feasible spine (continuation: the same components, no parameter-grid seeding), with
-    a full seeding only when those points do not reach the curve."""
+    a full seeding only when those points do not reach the curve.  ``start_feasible``: ``start`` is
+    known to work (a blend was just built there), so the result is never below it."""
     from .offset_intersection import _check_bounds
 
     lo_b, hi_b = _check_bounds(bounds)
@@ -925,6 +927,10 @@ def general_max_radius(quadrics: Sequence[Quadric], ball_side: Sequence[int], bo
         return res.margin if res.reason in ("curvature", "arc") else 1.0
 
     g = margin(r)
+    if g >= 0 and start_feasible:
+        # the caller built the blend at ``start``: the coarse screen (``_COARSE_TURN``) may still refuse it
+        # (surfaces tangent at a point: the spine's turn there); search upward from it, never below
+        g = -1e-300
     if g < 0:
         lo, glo, hi = r, g, 2.0 * r
         while (ghi := margin(hi)) < 0:

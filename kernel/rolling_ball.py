@@ -1219,5 +1219,6 @@ def _general_blend(quadrics, radius, sides, box, near, tolerance, with_max_radiu
         certs.append(fit.certificate)
     cert = Certificate(tolerance, max(c.bound for c in certs), max(c.measured for c in certs),
                        sum(c.samples for c in certs), certs[0].method).require()
-    limit = general_max_radius((q0, q1), sides, box, near, start=radius) if with_max_radius else None
+    limit = (general_max_radius((q0, q1), sides, box, near, start=radius, start_feasible=True)
+             if with_max_radius else None)
     return RollingBallBlend(tuple(faces), cert, "general", radius, sides, limit, {})
