@@ -111,7 +111,7 @@ test:
 	export FREECAD_LIB; echo "make: FREECAD_LIB=$$FREECAD_LIB"; \
 	MPLBACKEND=Agg QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox $(PY) -m pytest $(PYTEST_ARGS)
 
-# benchmarks (not tests): bench/summary.py reruns the fast scripts (blends, blend pairs, corners, ERB
+# benchmarks (not tests): bench/summary.py reruns the fast scripts (blends, blend pairs, corners, solids, ERB
 # throughput; a few minutes) and writes bench/RESULTS.md, a summary table with ratios against OCC over all
 # bench/RESULTS_*.md; the slow ones (ERBS to NURBS ~12 min, the long fuzz run ~8 min) are read from their
 # stored tables unless BENCH_RUN=all (or names: BENCH_RUN="corners erbs_to_nurbs")
