@@ -397,13 +397,27 @@ class FreeCADBackend:
         return float(shape.Volume)
 
     def self_intersects(self, shape) -> bool:
-        """Whether faces intersect one another or themselves (FreeCAD's ``Shape.check(True)``: the same
-        BOPAlgo_ArgumentAnalyzer as the OCP backend; only its self-interference findings count)."""
-        try:
-            shape.check(True)
-        except Exception as exc:  # FreeCAD raises with one line per finding
-            return "SelfIntersect" in str(exc)
-        return False
+        """Whether faces intersect one another (FreeCAD's ``Shape.check(True)``: the same
+        BOPAlgo_ArgumentAnalyzer as the OCP backend; only its self-interference findings count).  Its
+        message does not say which faces; a face that the analyzer flags on its own (a collapsed edge of
+        an exact sphere or corner patch) is left out and the rest checked again, as the OCP backend
+        ignores findings of a single face."""
+        import Part
+
+        def flagged(s) -> bool:
+            try:
+                s.check(True)
+            except Exception as exc:  # FreeCAD raises with one line per finding
+                return "SelfIntersect" in str(exc)
+            return False
+
+        if not flagged(shape):
+            return False
+        alone = [f for f in shape.Faces if flagged(f)]
+        if not alone:
+            return True
+        rest = [f for f in shape.Faces if not any(f.isSame(g) for g in alone)]
+        return bool(rest) and flagged(Part.Compound(rest))
 
     def free_edges(self, shape) -> int:
         n = 0

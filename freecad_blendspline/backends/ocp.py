@@ -526,12 +526,17 @@ class OcpBackend:
         return n
 
     def self_intersects(self, shape: Any) -> bool:
-        """Whether faces of ``shape`` intersect one another or themselves away from their shared edges
-        (OCC's ``BRepAlgoAPI_Check`` self-interference test, BOPAlgo_ArgumentAnalyzer): BRepCheck does not
-        look for it, and overlapping blends can sew into a closed shell that passes BRepCheck."""
+        """Whether faces of ``shape`` intersect one another away from their shared edges (OCC's
+        ``BRepAlgoAPI_Check`` self-interference test, BOPAlgo_ArgumentAnalyzer): BRepCheck does not look
+        for it, and overlapping blends can sew into a closed shell that passes BRepCheck."""
         from OCP.BRepAlgoAPI import BRepAlgoAPI_Check
 
-        return not BRepAlgoAPI_Check(shape, False, True).IsValid()
+        check = BRepAlgoAPI_Check(shape, False, True)
+        if check.IsValid():
+            return False
+        # a finding of one face alone is the analyzer's reading of a collapsed edge (an exact sphere or
+        # corner patch written with a pole), not faces crossing: only findings of two faces count
+        return any(len(list(r.GetFaultyShapes1())) + len(list(r.GetFaultyShapes2())) >= 2 for r in check.Result())
 
     def max_tolerance(self, shape: Any) -> float:
         """The largest edge tolerance of ``shape``."""
