@@ -316,11 +316,16 @@ def _same_blend(a: RollingBallBlend, b: RollingBallBlend, s: float, tol: float, 
     assert a.configuration == b.configuration and len(a.faces) == len(b.faces)
     for fa, fb in zip(a.faces, b.faces):
         sa, sb = fa.surface, fb.surface
-        assert sa.degree == sb.degree and sa.shape == sb.shape and sa.periodic == sb.periodic
-        assert np.abs(sb.poles / s - sa.poles).max() <= tol
-        assert (sa.weights is None) == (sb.weights is None)
-        if sa.weights is not None:  # homogeneous: one common factor is free (the conic pipes' scale as s^2)
-            assert np.abs(sa.weights / sa.weights.max() - sb.weights / sb.weights.max()).max() <= 1e-9
+        assert fa.exact == fb.exact
+        if fa.exact:   # an exact construction is the same NURBS, scaled
+            assert sa.degree == sb.degree and sa.shape == sb.shape and sa.periodic == sb.periodic
+            assert np.abs(sb.poles / s - sa.poles).max() <= tol
+            assert (sa.weights is None) == (sb.weights is None)
+            if sa.weights is not None:  # homogeneous: one common factor is free (the conic pipes' scale as s^2)
+                assert np.abs(sa.weights / sa.weights.max() - sb.weights / sb.weights.max()).max() <= 1e-9
+        # a fitted face may take more spans or a higher degree at another scale (its contact curves must lie
+        # within an absolute 1e-9 of the surfaces, issue 5, which is relatively tighter on a larger part):
+        # only the geometry is compared for it
         # knots of lengths scale, knots of angles do not: compare points at the same relative parameters
         uu, vv = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 9), indexing="ij")
 
@@ -334,6 +339,12 @@ def _same_blend(a: RollingBallBlend, b: RollingBallBlend, s: float, tol: float, 
 @settings(derandomize=True, deadline=None, phases=FAST, max_examples=12, suppress_health_check=[HealthCheck.too_slow])
 @given(config=configurations(), s=st.sampled_from([1e-3, 1e-2, 10.0, 1e3, 1e4]), r_unit=radii, ball_side=sides,
        tol_rel=st.sampled_from([1e-7, 1e-6, 1e-4]))
+# found by hypothesis 6.177 in CI: a fitted plane-torus blend takes degree 11 at scale 1e4 and 7 at scale 1 (the
+# absolute 1e-9 contact gap is relatively tighter on the larger part); the geometry agrees
+@example(config=(Spec("plane", (0.0, 0.0, 0.0), (0.4588142889765077, -0.5588176686063753, -0.6908055163968487)),
+                 Spec("torus", (0.0, 0.0, 0.0), tuple(_unit((0.822869194074618, 0.14906131399008715, 2.220446049250313e-16))),
+                      4.190768493028898, 2.5911806239010335), "coincident"),
+         s=1e4, r_unit=0.07652284984932878, ball_side=(1, -1), tol_rel=1e-6)
 def test_blends_are_scale_invariant(ocp, config, s, r_unit, ball_side, tol_rel):
     """too_slow is suppressed: two fitted blends per example take a few seconds, by design."""
     spec0, spec1, how = config
