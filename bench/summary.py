@@ -271,6 +271,58 @@ def _demote(text: str) -> str:
     return re.sub(r"^(#+) ", lambda m: "#" + m.group(1) + " ", text, flags=re.M)
 
 
+PLOT = "RESULTS_envelope.png"
+
+
+def _envelope_points() -> list[tuple[str, list[float], list[float]]]:
+    """(benchmark title, ours, OCC) envelope errors of the cases where both sides have one."""
+    out = []
+    for b in BENCHES:
+        path = os.path.join(HERE, b.results)
+        if not os.path.exists(path) or b.rows is None:
+            continue
+        with open(path, encoding="utf-8") as fh:
+            header, rows = read_table(fh.read())
+        if "ours envelope error" not in header or "OCC envelope error" not in header:
+            continue
+        uc, oc = col(header, "ours envelope error"), col(header, "OCC envelope error")
+        pairs = [(num(r[uc]), num(r[oc])) for r in rows]
+        pairs = [(max(u, 1e-16), max(o, 1e-16)) for u, o in pairs if math.isfinite(u) and math.isfinite(o)]
+        if pairs:
+            out.append((b.title, [u for u, _ in pairs], [o for _, o in pairs]))
+    return out
+
+
+def plot(path: str) -> bool:
+    """Log-log scatter of OCC's envelope error against ours, case by case, with the 1e-6 goal; False when
+    matplotlib is missing or no table has both."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    data = _envelope_points()
+    if not data:
+        return False
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    for (title, ours, occ), marker in zip(data, "os^Dv"):
+        ax.scatter(ours, occ, marker=marker, label=f"{title} ({len(ours)})", alpha=0.75)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.plot([1e-17, 1], [1e-17, 1], color="0.6", lw=0.8)
+    ax.axhline(1e-6, color="tab:red", lw=0.8, ls="--")
+    ax.axvline(1e-6, color="tab:red", lw=0.8, ls="--")
+    ax.set_xlabel("ours: envelope error (rounding level shown as 1e-16)")
+    ax.set_ylabel("OCC's fillet: envelope error")
+    ax.set_title("Envelope error per case (above the diagonal: ours is closer); goal 1e-6 dashed", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def write(ran: dict[str, float]) -> str:
     table = ["| benchmark | measure | goal | cases | ours meet goal | OCC meets goal | median ratio OCC/ours "
              "| median poles OCC/ours | time ours/OCC (geo-mean) | source |",
@@ -302,6 +354,7 @@ def write(ran: dict[str, float]) -> str:
            "is about 1 and one against an approximation says how far OCC is from exact); poles where both are "
            "B-splines (OCC's analytic faces have none); time ours / OCC, geometric mean (OCC's time is its "
            "whole fillet including topology, ours the surfaces with their certificate).", "", *table, "",
+           *([f"![envelope error per case, ours against OCC]({PLOT})", ""] if plot(os.path.join(HERE, PLOT)) else []),
            *lines_other, "", *sections]
     out = "\n".join(doc).rstrip() + "\n"
     with open(os.path.join(HERE, "RESULTS.md"), "w", encoding="utf-8") as fh:
