@@ -32,6 +32,7 @@ from scipy import integrate
 from freecad_blendspline.backends import get_backend
 from freecad_blendspline.solid import blend_solid
 from kernel.errors import BadInputError, RadiusTooLargeError, UnsupportedError
+from tests.test_solid import make_notched_cube  # the cube [0, 4]^3 without [2, 4]^3
 
 BACKENDS = ["ocp", "freecad"]
 K = 1.0 - math.pi / 4.0          # a fillet's section is K r^2
@@ -489,24 +490,6 @@ def test_setback(backend, tmp_path, radii, setback):
     angles, gap = measure_edges(backend, solid)
     assert sorted(angles)[-3:] == pytest.approx([90.0] * 3, abs=1e-7) and max(sorted(angles)[:-3]) <= G1_DEG
     assert gap <= 1e-7
-
-
-def make_notched_cube(backend):
-    """The cube [0, 4]^3 without the cube [2, 4]^3: an inner corner at (2, 2, 2) of three concave
-    edges of length 2."""
-    if backend.name == "ocp":
-        from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
-        from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
-        from OCP.gp import gp_Pnt
-        from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-        cut = BRepAlgoAPI_Cut(BRepPrimAPI_MakeBox(4, 4, 4).Shape(),
-                              BRepPrimAPI_MakeBox(gp_Pnt(2, 2, 2), 3, 3, 3).Shape()).Shape()
-        unify = ShapeUpgrade_UnifySameDomain(cut, True, True, True)
-        unify.Build()
-        return unify.Shape()
-    import FreeCAD
-    import Part
-    return Part.makeBox(4, 4, 4).cut(Part.makeBox(3, 3, 3, FreeCAD.Vector(2, 2, 2))).removeSplitter()
 
 
 @pytest.mark.parametrize("radii", [(0.3, 0.5, 0.3), (0.2, 0.3, 0.4)])
