@@ -40,6 +40,10 @@ the same kind; the input is never modified.  For each edge:
    that overlap can sew into a closed shell that BRepCheck passes), edge tolerances at most
    ``EDGE_TOLERANCE``.
 
+Vertices of N = 4 .. 6 blended edges (:func:`_apex_corner`) take the same path: the N planes in
+order around the vertex, :func:`kernel.corner.corner_blend`'s sphere fan, the blends cut where its
+trimmed edge blends end, all rational (the fan triangles are rational patches).
+
 Corners of unequal radii (:func:`_kernel_corner`) come from :func:`kernel.corner.corner_blend` on
 the three planes: each edge blend ends where the kernel's trimmed edge blend ends; the corner
 faces are added; the planes are split along the corner faces' own edges on them (the kernel's
@@ -70,7 +74,12 @@ unequal radii):
     (convex or concave): two equal radii r and a larger third r3, the exact torus corner (an OCC
     torus; a rational patch for a spindle torus, r3 < 2 r); otherwise the spherical corner (vertex
     ball of the median radius, exact rational transitions); with ``setback=`` every such corner,
-    equal radii too, is a spherical corner whose blends end that far beyond the vertex ball
+    equal radii too, is a spherical corner whose blends end that far beyond the vertex ball, or
+  - a vertex where N = 4, 5 or 6 such convex edges of equal radius meet on N planes with one ball
+    touching all of them (a regular pyramid's apex, :func:`_apex_corner`): the ball's spherical
+    N-gon from :func:`kernel.corner.corner_blend`, a fan of N exact rational triangles, the blends
+    as exact rational NURBS ending at the ball's characteristic arcs (tested: 4-, 5- and 6-sided
+    pyramids with capped side edges, volume against a divergence-theorem reference to 1e-11)
   (tested: convex edges, caps, mitres and corners, unequal radii at one corner in every
   arrangement and on all twelve box edges with radii by direction and mixed; concave edges with
   grown caps and concave inner corners, equal and unequal; untested: a plane and a parallel
@@ -91,7 +100,8 @@ Not yet (UnsupportedError naming the edge; ``fallback="occ"`` hands the edges to
 both cut and grown (convex and concave blends ending on it), mitres with unequal radii, a mitre on
 a blend that is rational because of a spherical corner at its other end, corners of
 non-perpendicular planes, corners of torus blends (curved faces), end faces not across the edge,
-vertices of more than three faces, open edges with torus blends, open edges with pipe or fitted
+vertices of more than three faces other than the convex equal-radius apex of N <= 6 planes (unequal
+radii, a setback, concave edges, curved faces, an unblended edge at the vertex, more than 6 edges), open edges with torus blends, open edges with pipe or fitted
 blends (their ends on a face) and pipe or fitted blends meeting other blends at a vertex, pipe
 blends that end inside the faces other than where the surfaces are tangent, tangent chains of
 edges between different faces, variable radius other than on a straight edge between two planes
@@ -157,10 +167,10 @@ class EdgeBlend:
 
 @dataclass(frozen=True)
 class CornerRecord:
-    """A corner where three blended edges meet: the vertex, the input edge indices (``edges``) with
-    their ``radii``, ``method`` ("sphere", "torus" or "spherical", kernel.corner), whether every corner
-    face is an exact rational patch, the kernel's certificate (None for the sphere octant built here,
-    exact by construction), and the poles of its corner faces."""
+    """A corner where three (or up to six, :func:`_apex_corner`) blended edges meet: the vertex, the
+    input edge indices (``edges``) with their ``radii``, ``method`` ("sphere", "torus" or "spherical",
+    kernel.corner), whether every corner face is an exact rational patch, the kernel's certificate
+    (None for the sphere octant built here, exact by construction), and the poles of its corner faces."""
 
     vertex: tuple[float, float, float]
     edges: tuple[int, ...]
@@ -607,6 +617,106 @@ def _kernel_corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: f
     return _VertexCorner(list(plans), vertex, cuts, reach, blend=cb, faces=faces)
 
 
+_APEX_MAX = 6   # the most blended edges at one vertex handled (the kernel's N-sided corners are tested to 6)
+
+
+def _apex_faces(bk: Any, shape: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float) -> tuple[list, list]:
+    """(faces, plans) at a vertex of N > 3 blended edges in order around it: face k and face k + 1
+    (mod N) are the two faces of plan k.  The faces are the cycle the N edges make (each face the
+    face of exactly two of them) and must be every face of the solid at the vertex."""
+    names = ", ".join(p.name for p in plans)
+    faces: list = []
+    for p in plans:
+        for f in p.faces:
+            if not _in(bk, f, faces):
+                faces.append(f)
+    at_vertex = [f for f in bk.faces(shape) if bk.distance(f, vertex) <= 1e-9 * scale]
+    uses = [sum(_in(bk, f, p.faces) for p in plans) for f in faces]
+    if len(faces) != len(plans) or len(at_vertex) != len(plans) or any(u != 2 for u in uses):
+        raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: a vertex of {len(plans)} blended edges is handled "
+                               f"only where they bound {len(plans)} faces in a cycle around it, and no other face "
+                               f"meets it ({len(faces)} faces of the edges, {len(at_vertex)} at the vertex)")
+    order_f, order_p = [plans[0].faces[0]], []
+    left = list(plans)
+    while left:
+        cur = order_f[-1]
+        p = next((q for q in left if _in(bk, cur, q.faces)), None)
+        if p is None:
+            raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: their faces do not go round the vertex in one "
+                                   "cycle")
+        left.remove(p)
+        order_p.append(p)
+        order_f.append(p.faces[1] if bk.is_same(p.faces[0], cur) else p.faces[0])
+    if not bk.is_same(order_f[-1], order_f[0]):
+        raise UnsupportedError(f"{names} meet at {_fmt(vertex)}: their faces do not close a cycle around the vertex")
+    return order_f[:-1], order_p
+
+
+def _apex_corner(bk: Any, shape: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: float,
+                 setback: float | None) -> _VertexCorner:
+    """The corner where N = 4 .. 6 convex cylinder blends of equal radius meet at a vertex of N planes
+    (a pyramid's apex), from :func:`kernel.corner.corner_blend` on the planes in order around the
+    vertex (:func:`_apex_faces`; kernel edge k between planes k and k + 1): where one ball of the
+    radius touches all N planes, the corner is its spherical N-gon, a fan of N exact rational
+    triangles about the ball's point in the mean contact direction (each with its edge there
+    collapsed); each blend ends at the ball's characteristic arc (the kernel's trimmed cylinder).
+    The triangles meet the planes only at the contact points, so the planes are split along the
+    blends' contact lines alone; the triangles are rational patches, so the blends are built as
+    exact rational NURBS (:func:`_rational_plans`).  UnsupportedError (naming the edges) for unequal
+    radii, a setback, concave or mixed edges, faces other than planes, and where no single ball
+    touches all N planes (the kernel's)."""
+    names = ", ".join(p.name for p in plans)
+    where = f"{names} meet at {_fmt(vertex)}"
+    if any(p.kind != "exact cylinder" for p in plans):
+        raise UnsupportedError(f"{where}: corners of {len(plans)} blends other than cylinders (curved faces) are "
+                               "not handled yet")
+    radii = [p.radius for p in plans]
+    if max(radii) - min(radii) > 1e-12 * max(radii):
+        raise UnsupportedError(f"{where} with unequal radii ({', '.join(f'{r:g}' for r in radii)}): at a vertex of "
+                               f"{len(plans)} blended edges only equal radii (one ball touching every face) are "
+                               "handled so far")
+    if setback is not None:
+        raise UnsupportedError(f"{where}: a setback at a vertex of {len(plans)} blended edges is not handled yet")
+    if not all(p.convex for p in plans):
+        raise UnsupportedError(f"{where}: at a vertex of {len(plans)} blended edges only convex edges are handled "
+                               "so far")
+    faces, order = _apex_faces(bk, shape, plans, vertex, scale)
+    planes, sides = [], []
+    for f in faces:
+        p = next(q for q in order if _in(bk, f, q.faces))
+        i = 0 if bk.is_same(p.faces[0], f) else 1
+        planes.append(p.quadrics[i])
+        sides.append(p.sides[i])
+    if not all(isinstance(q, Plane) for q in planes):
+        raise UnsupportedError(f"{where}: the corner is not one of {len(plans)} planes (curved faces are not "
+                               "handled yet)")
+    try:
+        cb = corner_blend(planes, radii, sides)
+    except BlendSplineError as exc:
+        local = {k: p.name for k, p in enumerate(order)}
+        why = re.sub(r"\bedge ([0-9])\b", lambda m: local.get(int(m.group(1)), m.group(0)), str(exc))
+        raise type(exc)(f"{where}: {why}", limit=exc.limit) from None
+    if cb.method != "sphere":
+        raise UnsupportedError(f"{where}: the kernel built a {cb.method} corner, only the sphere corner is handled "
+                               f"at a vertex of {len(plans)} blended edges")
+    corner_pts = np.concatenate([f.surface.evaluate(*np.meshgrid(np.linspace(*f.surface.domain[0], 17),
+                                                                 np.linspace(*f.surface.domain[1], 17),
+                                                                 indexing="ij")).reshape(-1, 3)
+                                 for f in cb.corner_faces])
+    cuts, reach = [], []
+    for k, p in enumerate(order):
+        ef = cb.edge_faces[k]
+        side = next(b.side for b in cb.boundaries if b.face == k and b.target[0] == "face")
+        cyl = ef.analytic
+        (_, _), (v0, v1) = ef.analytic_range
+        cut = cyl.frame.origin + (v0 if side == "v0" else v1) * cyl.frame.z_dir
+        cuts.append(cut)
+        e = p.info["mid"] - vertex
+        e = e / np.linalg.norm(e)
+        reach.append(max(float(np.max((corner_pts - vertex) @ e)), float((cut - vertex) @ e)))
+    return _VertexCorner(list(order), vertex, cuts, reach, blend=cb, faces=faces)
+
+
 def _rational_plans(corners: Sequence[_VertexCorner]) -> set:
     """Indices of the plans whose blends are built as exact rational NURBS, not as OCC cylinders.
 
@@ -702,11 +812,12 @@ def _corner_faces(bk: Any, vc: _VertexCorner, rational: bool, scale: float) -> t
             out.append(native(cf.surface))
     names = ", ".join(p.name for p in vc.plans)
     tools = []
+    n_edges = len(cb.edge_faces)
     for b in cb.boundaries:
-        if b.face < 3 or b.target[0] != "quadric":
+        if b.face < n_edges or b.target[0] != "quadric":
             continue
         pts = _side_points(cb.faces[b.face].surface, b.side)
-        face = out[b.face - 3]
+        face = out[b.face - n_edges]
         on = [e for e in bk.edges(face) if all(bk.distance(e, x) <= 1e-9 * scale for x in pts)]
         if len(on) != 1:
             raise UnsupportedError(f"{names} meet at {_fmt(vc.vertex)}: the {cb.faces[b.face].kind} corner face's "
@@ -871,7 +982,7 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
                     break
             else:
                 ends.append((pt, [(p, k)]))
-    setback_of = _setbacks_at([v for v, g in ends if len(g) == 3], setback, scale)
+    setback_of = _setbacks_at([v for v, g in ends if len(g) >= 3], setback, scale)
     caps: list[tuple[Any, _Plan, Any, np.ndarray]] = []   # (cap face, plan, cap plane, vertex)
     corners: list[Any] = []
     mitres: list[tuple[_Plan, Plane]] = []
@@ -923,9 +1034,23 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
                 # run past the mitre plane across the whole section, then cut there
                 p.v_range[k] = t + toward * 4.0 * p.radius / abs(float(z @ n))
                 mitres.append((p, plane))
+        elif len(group) <= _APEX_MAX:
+            vc = _apex_corner(bk, shape, [p for p, _ in group], vertex, scale, setback_of(vertex))
+            if corners_out is not None:
+                corners_out.append(vc)
+            for p, c, far in zip(vc.plans, vc.cuts, vc.reach):
+                k = next(kk for q, kk in group if q is p)
+                cyl = p.bf.analytic
+                rel = c - cyl.frame.origin
+                t = float(rel @ cyl.frame.z_dir)
+                if float(np.linalg.norm(rel - t * cyl.frame.z_dir)) > tol_pt:
+                    raise UnsupportedError(f"{p.name}: the corner ball at {_fmt(vertex)} is not on its spine")
+                p.v_range[k] = t
+                reach[(p.index, k)] = far
+            vertex_corners.append(vc)
         else:
             raise UnsupportedError(f"{', '.join(p.name for p, _ in group)} meet at {_fmt(vertex)}: "
-                                   f"{len(group)} blended edges at a vertex (only 1, 2 or 3 are handled so far)")
+                                   f"{len(group)} blended edges at a vertex (at most {_APEX_MAX} are handled so far)")
     _check_reach(plans, reach)
     rational = _rational_plans(vertex_corners)
     corner_tools: list[tuple[Any, Any]] = []          # (input face, corner face edge on it)
