@@ -4,12 +4,13 @@
 By default nothing is rerun: the stored ``RESULTS_*.md`` are read.  ``--run NAME ...`` reruns the named
 benchmarks first (``fast``: blends, blend_pairs, corners, solids, bfunctions, a few minutes together;
 ``all``: also the slow erbs_to_nurbs (about 12 minutes) and the long fuzz run (about 8 minutes)), each
-with the arguments its stored table records (e.g. ``bench_blend_pairs.py 4``), else its defaults.
+with the arguments its stored table records (e.g. ``bench_blend_pairs.py 1``), else its defaults.
 
 Summary columns, per benchmark and measure: the cases, how many meet the goal (ours / OCC), the median
 over cases of the ratio OCC / ours of that measure (above 1: ours is smaller, i.e. better), the median
 ratio of poles OCC / ours where both are B-splines, the geometric mean of the time ratio ours / OCC.
-Goals: envelope error <= 1e-6 (the job's default tolerance) for blends; for corners the issue's gap
+Goals: envelope error <= 1e-6 (the job's default tolerance) for blends, and where measured G1 jump <= 0.01
+degrees and, beyond the kernel's radius limit, a refusal naming it; for corners the issue's gap
 <= 1e-7 and tangent-plane jump <= 0.01 degrees; for blended solids a valid closed solid whose faces do
 not cross each other, and on it the blend faces' envelope error <= 1e-6 and G1 jump <= 0.01 degrees
 (ratios and times over the cases where both results are such solids); for ERBS to NURBS the requested
@@ -114,16 +115,35 @@ class Row:
 
 
 def _blend_rows(header, rows) -> list[Row]:
+    """Envelope error (and G1 jump where the table has it) over the cases where a blend is expected; with
+    an ``expect`` column (bench_blend_pairs: radii beyond the kernel's limit) also the refusals there:
+    ours must refuse naming the limit, OCC counts when it returns no fillet."""
+    refuse = []
+    if "expect" in header:
+        ex = col(header, "expect")
+        refuse = [r for r in rows if r[ex] == "refuse"]
+        rows = [r for r in rows if r[ex] == "blend"]
     oe, ue = col(header, "OCC envelope error"), col(header, "ours envelope error")
     op = col(header, "OCC poles (first face)") if "OCC poles (first face)" in header else col(header, "OCC poles")
     up, ot, ut = col(header, "ours poles"), col(header, "OCC s"), col(header, "ours s")
     ov = col(header, "OCC valid")
     occ_ok = sum(1 for r in rows if r[ov] == "True" and num(r[oe]) <= 1e-6)
     ours_ok = sum(1 for r in rows if num(r[ue]) <= 1e-6)
-    return [Row("envelope error", "<= 1e-6", len(rows), ours_ok, occ_ok,
-                median([ratio(num(r[oe]), num(r[ue])) for r in rows]),
-                median([ratio(poles(r[op]), poles(r[up]), 1.0) for r in rows]),
-                geomean([ratio(num(r[ut]), num(r[ot]), 1e-4) for r in rows if math.isfinite(num(r[ue]))]))]
+    pole_ratio = median([ratio(poles(r[op]), poles(r[up]), 1.0) for r in rows])
+    time_ratio = geomean([ratio(num(r[ut]), num(r[ot]), 1e-4) for r in rows if math.isfinite(num(r[ue]))])
+    out = [Row("envelope error", "<= 1e-6", len(rows), ours_ok, occ_ok,
+               median([ratio(num(r[oe]), num(r[ue])) for r in rows]), pole_ratio, time_ratio)]
+    if "ours G1 (deg)" in header and "OCC G1 (deg)" in header:
+        ug, og = col(header, "ours G1 (deg)"), col(header, "OCC G1 (deg)")
+        out.append(Row("G1 jump (deg)", "<= 0.01", len(rows), sum(1 for r in rows if num(r[ug]) <= 0.01),
+                       sum(1 for r in rows if r[ov] == "True" and num(r[og]) <= 0.01),
+                       median([ratio(num(r[og]), num(r[ug]), 1e-12) for r in rows]), pole_ratio, time_ratio))
+    if refuse:
+        uo, oo = col(header, "ours"), col(header, "OCC surface")
+        out.append(Row("refusal at 1.05 x the limit", "ours: refused naming the limit; OCC: no fillet", len(refuse),
+                       sum(1 for r in refuse if r[uo].startswith("refused") and "(limit " in r[uo]),
+                       sum(1 for r in refuse if r[oo] == "failed"), math.nan, math.nan, math.nan))
+    return out
 
 
 def _corner_rows(header, rows) -> list[Row]:
@@ -198,7 +218,8 @@ class Bench:
 BENCHES = [
     Bench("blends", "bench_blends.py", "RESULTS_blends.md", False, "Rolling-ball blends, named cases", _blend_rows),
     Bench("blend_pairs", "bench_blend_pairs.py", "RESULTS_blend_pairs.md", False,
-          "Rolling-ball blends, seeded set over the 15 quadric pairs", _blend_rows, default_args=("4",)),
+          "Rolling-ball blends over the 15 quadric pairs, generic and special placements, radii to the limit",
+          _blend_rows, default_args=("1",)),
     Bench("corners", "bench_corners.py", "RESULTS_corners.md", False, "Corner blends (3 to 6 edges)", _corner_rows),
     Bench("solids", "bench_solids.py", "RESULTS_solids.md", False, "Blended solids against OCC's fillet",
           _solid_rows),
