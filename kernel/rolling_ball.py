@@ -1064,6 +1064,15 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
                                 "(a parabola or hyperbola): give 'bounds' to limit it")
     else:
         spines = _feasible_spines((q0, q1), radius, sides, config, box)
+    if near is not None:
+        p = np.asarray(near, dtype=float).reshape(3)
+        if not np.all(np.isfinite(p)):
+            raise BadInputError(f"near must be three finite numbers, got {near!r}")
+        # the component nearest ``near`` (among those in the bounds), feasible or not: a blend of another
+        # component would be a blend of another edge (as max_radius's feasibility assumes)
+        inside = [g for g in spines if g[1] != "outside bounds"]
+        if inside:
+            spines = [min(inside, key=lambda g: _distance_to_spine(g[0], p))]
     good = [sp for sp, why in spines if not why]
     if not good:
         reasons = sorted({why for _, why in spines})
@@ -1079,11 +1088,6 @@ def rolling_ball_blend(quadrics: Sequence[Quadric], radius: float, ball_side: Se
         raise NoContactError(f"the offsets of {_describe(q0)} and {_describe(q1)} by {radius:g} (ball_side "
                              f"{list(sides)}) do not meet" + (" inside the bounds" if box is not None else "")
                              + (f" ({', '.join(reasons)})" if reasons else ""))
-    if near is not None:
-        p = np.asarray(near, dtype=float).reshape(3)
-        if not np.all(np.isfinite(p)):
-            raise BadInputError(f"near must be three finite numbers, got {near!r}")
-        good = [min(good, key=lambda sp: _distance_to_spine(sp, p))]
     faces: list[BlendFace] = []
     for sp in good:
         if config == "conic":

@@ -475,3 +475,21 @@ def test_surfaces_tangent_at_a_point():
     _check_quality(blend, q, 0.5)
     with pytest.raises(NoContactError, match="do not meet"):
         rolling_ball_blend(q, 0.5, (1, -1), bounds=BOX)
+
+
+def test_near_selects_the_component_even_when_it_is_infeasible():
+    """A plate through a torus's centre (R 4, tube 1.5), the ball on the inner circle's edge: its spine circle
+    has radius rho = 4 - sqrt((1.5 + r)^2 - r^2) = 4 - sqrt(2.25 + 3 r), and the pipe condition rho > r fails
+    above the root of r^2 - 11 r + 13.75 = 0, (11 - sqrt 66) / 2 = 1.43798.  At r = 1.51 the blend near the
+    inner edge must be refused with that limit, not replaced by the outer circle's blend (another edge)."""
+    q = (Plane((-15.0, -15.0, 0.0), (0.0, 0.0, 1.0)), Torus((0, 0, 0), (0, 0, 1), 4.0, 1.5))
+    near = np.array([-2.5, 0.0, 0.0])
+    box = (near - 25, near + 25)
+    limit = (11.0 - math.sqrt(66.0)) / 2.0
+    with pytest.raises(RadiusTooLargeError) as info:
+        rolling_ball_blend(q, 1.51, (1, 1), bounds=box, near=near, with_max_radius=False)
+    assert info.value.limit == pytest.approx(limit, rel=1e-6)
+    inner = rolling_ball_blend(q, 0.99 * limit, (1, 1), bounds=box, near=near, with_max_radius=False)
+    assert inner.faces[0].analytic.major_radius < 4.0   # the inner circle's torus
+    outer = rolling_ball_blend(q, 1.51, (1, 1), bounds=box, near=np.array([-5.5, 0.0, 0.0]), with_max_radius=False)
+    assert outer.faces[0].analytic.major_radius > 4.0
