@@ -385,15 +385,29 @@ def _feasible(bk: Any, faces: Sequence[Any], quadrics: Sequence[Any], r: float, 
         return False
     bf = _pick_face(blend, mid)
     for f, c in zip(faces, bf.contacts):
-        a, b = c.domain
-        pts = c.evaluate(np.linspace(a, b, 401))
-        foot = pts[int(np.argmin(np.linalg.norm(pts - mid, axis=1)))]
+        foot = _nearest_on_curve(c, mid)
         if bk.distance(f, foot) > 1e-11 * scale:
             return False
         # on the face but not on another of its edges: the far boundary is where r stops working
         if any(bk.distance(e, foot) <= 1e-11 * scale for e in bk.edges(f)):
             return False
     return True
+
+
+def _nearest_on_curve(curve: NurbsCurve, point: np.ndarray, samples: int = 201, passes: int = 8) -> np.ndarray:
+    """The point of ``curve`` nearest ``point``: samples over the domain, then zoomed around the best
+    (each pass narrows the interval to two sample spacings: resolution ~ (2 / samples)^passes of the
+    domain, far below the face of a 1e-6 short edge on a part 1 long)."""
+    a, b = curve.domain
+    best = None
+    for _ in range(passes):
+        t = np.linspace(a, b, samples)
+        pts = curve.evaluate(t)
+        k = int(np.argmin(np.linalg.norm(pts - point, axis=1)))
+        best = pts[k]
+        h = (b - a) / (samples - 1)
+        a, b = max(curve.domain[0], t[k] - h), min(curve.domain[1], t[k] + h)
+    return best
 
 
 def _limit(bk, faces, quadrics, radius, sides, bounds, mid, scale) -> float:
@@ -460,6 +474,11 @@ def _plan_edge(bk: Any, shape: Any, edge: Any, index: int, name: str, radius: fl
                              bounds, tolerance, scale)
     if not _feasible(bk, faces, quadrics, radius, sides, bounds, mid, scale):
         limit = _limit(bk, faces, quadrics, radius, sides, bounds, mid, scale)
+        if not limit > 0:
+            raise RadiusTooLargeError(
+                f"{name}: radius {radius:g} is too large (the blend's contact runs off a face next to the edge), "
+                f"and no smaller radius passed the test either (OCC's distances are good to 1e-7, "
+                f"Precision::Confusion: a feature this small is below them)", limit=None)
         raise RadiusTooLargeError(
             f"{name}: radius {radius:g} is too large (the blend's contact runs off a face next to the edge); "
             f"the largest feasible radius is {limit:.10g}", limit=limit)

@@ -578,3 +578,37 @@ def test_near_tangent_ridge(backend, tmp_path, dihedral):
     a = math.radians(0.5 * (180.0 - dihedral))
     assert_volume(backend, result.shape, area * depth, -r * r * (math.tan(a) - a) * depth, tmp_path)
     assert [e.kind for e in result.edges] == ["exact cylinder"]
+
+
+def make_sphere_or_cylinder(backend, kind):
+    if backend.name == "ocp":
+        from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeSphere
+        return BRepPrimAPI_MakeSphere(5.0).Shape() if kind == "sphere" else BRepPrimAPI_MakeCylinder(2.0, 5.0).Shape()
+    import Part
+    return Part.makeSphere(5.0) if kind == "sphere" else Part.makeCylinder(2.0, 5.0)
+
+
+@pytest.mark.parametrize("kind, near, error, words", [
+    ("sphere", [0.0, 0.0, 5.0], UnsupportedError, "not two"),      # the pole: a degenerate, zero-length edge
+    ("sphere", [5.0, 0.0, 0.0], UnsupportedError, "not two"),      # the seam
+    ("cylinder", [2.0, 0.0, 2.5], UnsupportedError, "not two"),    # the seam line
+])
+def test_degenerate_and_seam_edges_are_refused_clearly(backend, kind, near, error, words):
+    shape = make_sphere_or_cylinder(backend, kind)
+    with pytest.raises(error, match=words) as info:
+        blend_solid(shape, [{"near": near}], 0.5)
+    assert str(info.value).startswith("edge ")
+    assert backend.solid_count(shape) == 1   # the input is untouched
+
+
+def test_very_short_edge_is_refused_clearly(backend):
+    """A box 1e-6 thick: its 1e-6 short edges' faces are 1e-6 wide, at OCC's precision (Precision::Confusion
+    1e-7: its point-face distance there is off by the width): a clear refusal, never a solid."""
+    if backend.name == "ocp":
+        from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+        box = BRepPrimAPI_MakeBox(1e-6, 1.0, 1.0).Shape()
+    else:
+        import Part
+        box = Part.makeBox(1e-6, 1.0, 1.0)
+    with pytest.raises(RadiusTooLargeError, match="edge .*Precision::Confusion"):
+        blend_solid(box, [{"near": [0.5e-6, 0.0, 0.0]}], 0.5)

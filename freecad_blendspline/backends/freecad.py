@@ -330,6 +330,10 @@ class FreeCADBackend:
     def edge_info(self, edge) -> dict:
         t0, t1 = edge.FirstParameter, edge.LastParameter
         tm = 0.5 * (t0 + t1)
+        if edge.Degenerated:   # a collapsed edge (a sphere's pole): a point, no tangent (as the OCP backend)
+            p = np.array(tuple(edge.Vertexes[0].Point))
+            return {"kind": "other", "first": p, "last": p, "mid": p, "tangent": np.zeros(3), "length": 0.0,
+                    "closed": True}
         tangent = np.array(tuple(edge.tangentAt(tm)))
         info = {"kind": "other", "first": np.array(tuple(edge.valueAt(t0))), "last": np.array(tuple(edge.valueAt(t1))),
                 "mid": np.array(tuple(edge.valueAt(tm))), "tangent": tangent / np.linalg.norm(tangent),
