@@ -616,23 +616,7 @@ def _kernel_corner(bk: Any, plans: Sequence[_Plan], vertex: np.ndarray, scale: f
         local = {k: p.name for p, k in zip(plans, order)}
         why = re.sub(r"\bedge ([0-2])\b", lambda m: local[int(m.group(1))], str(exc))
         raise type(exc)(f"{names} meet at {_fmt(vertex)}: {why}", limit=exc.limit) from None
-    pts = []
-    for f in cb.corner_faces:
-        (a, b), (c, d) = f.surface.domain
-        uu, vv = np.meshgrid(np.linspace(a, b, 17), np.linspace(c, d, 17), indexing="ij")
-        pts.append(f.surface.evaluate(uu, vv).reshape(-1, 3))
-    corner_pts = np.concatenate(pts)
-    cuts, reach = [], []
-    for p, k in zip(plans, order):
-        ef = cb.edge_faces[k]
-        side = next(b.side for b in cb.boundaries if b.face == k and b.target[0] == "face")
-        cyl = ef.analytic
-        (_, _), (v0, v1) = ef.analytic_range
-        cut = cyl.frame.origin + (v0 if side == "v0" else v1) * cyl.frame.z_dir
-        cuts.append(cut)
-        e = p.info["mid"] - vertex
-        e = e / np.linalg.norm(e)
-        reach.append(max(float(np.max((corner_pts - vertex) @ e)), float((cut - vertex) @ e)))
+    cuts, reach = _cuts_and_reach(cb, [(p, k) for p, k in zip(plans, order)], vertex)
     return _VertexCorner(list(plans), vertex, cuts, reach, blend=cb, faces=faces)
 
 
@@ -718,12 +702,20 @@ def _apex_corner(bk: Any, shape: Any, plans: Sequence[_Plan], vertex: np.ndarray
     if cb.method != "sphere":
         raise UnsupportedError(f"{where}: the kernel built a {cb.method} corner, only the sphere corner is handled "
                                f"at a vertex of {len(plans)} blended edges")
+    cuts, reach = _cuts_and_reach(cb, [(p, k) for k, p in enumerate(order)], vertex)
+    return _VertexCorner(list(order), vertex, cuts, reach, blend=cb, faces=faces)
+
+
+def _cuts_and_reach(cb: Any, plan_edges: Sequence[tuple], vertex: np.ndarray) -> tuple[list, list]:
+    """Per (plan, kernel edge index): the point of its spine where the kernel's trimmed edge blend ends (the
+    cut), and how far the corner reaches along the edge from the vertex (the farther of the cut and the
+    corner faces' points, sampled 17 x 17)."""
     corner_pts = np.concatenate([f.surface.evaluate(*np.meshgrid(np.linspace(*f.surface.domain[0], 17),
                                                                  np.linspace(*f.surface.domain[1], 17),
                                                                  indexing="ij")).reshape(-1, 3)
                                  for f in cb.corner_faces])
     cuts, reach = [], []
-    for k, p in enumerate(order):
+    for p, k in plan_edges:
         ef = cb.edge_faces[k]
         side = next(b.side for b in cb.boundaries if b.face == k and b.target[0] == "face")
         cyl = ef.analytic
@@ -733,7 +725,7 @@ def _apex_corner(bk: Any, shape: Any, plans: Sequence[_Plan], vertex: np.ndarray
         e = p.info["mid"] - vertex
         e = e / np.linalg.norm(e)
         reach.append(max(float(np.max((corner_pts - vertex) @ e)), float((cut - vertex) @ e)))
-    return _VertexCorner(list(order), vertex, cuts, reach, blend=cb, faces=faces)
+    return cuts, reach
 
 
 def _rational_plans(corners: Sequence[_VertexCorner]) -> set:
