@@ -33,6 +33,7 @@ import pytest
 from freecad_blendspline.backends import get_backend
 from freecad_blendspline.solid import blend_solid
 from kernel.errors import UnsupportedError
+from tests.test_solid_corners import accurate_volume, edge_points
 
 BETA = math.radians(50.0)   # the side faces' normals make this angle with the axis
 LENGTH = 6.0                # each side edge is capped this far from the apex
@@ -180,25 +181,6 @@ def test_reference_pieces():
 
 
 # --------------------------------------------------------------------------- measuring
-
-
-def accurate_volume(backend, shape, tmp_path) -> float:
-    if backend.name == "ocp":
-        return backend.volume(shape)
-    path = str(tmp_path / "shape.brep")
-    backend.write_brep(shape, path)
-    ocp = get_backend("ocp")
-    return ocp.volume(ocp.read_brep(path))
-
-
-def edge_points(backend, edge, fractions) -> np.ndarray:
-    if backend.name == "ocp":
-        from OCP.BRepAdaptor import BRepAdaptor_Curve
-        c = BRepAdaptor_Curve(edge)
-        a, b = c.FirstParameter(), c.LastParameter()
-        return np.array([c.Value(a + f * (b - a)).Coord() for f in fractions])
-    a, b = edge.FirstParameter, edge.LastParameter
-    return np.array([tuple(edge.valueAt(a + f * (b - a))) for f in fractions])
 
 
 def measure_edges(backend, shape) -> tuple[list[float], float]:

@@ -32,7 +32,7 @@ from scipy import integrate
 from freecad_blendspline.backends import get_backend
 from freecad_blendspline.solid import blend_solid
 from kernel.errors import BadInputError, RadiusTooLargeError, UnsupportedError
-from tests.test_solid import make_notched_cube  # the cube [0, 4]^3 without [2, 4]^3
+from tests.test_solid import accurate_volume, make_notched_cube  # make_notched_cube: [0, 4]^3 without [2, 4]^3
 
 BACKENDS = ["ocp", "freecad"]
 K = 1.0 - math.pi / 4.0          # a fillet's section is K r^2
@@ -249,17 +249,6 @@ def all_edges(backend, box, radius_of):
         specs.append({"near": info["mid"].tolist()})
         radii.append(radius_of(axis, corner))
     return specs, radii
-
-
-def accurate_volume(backend, shape, tmp_path) -> float:
-    """OCC's adaptive volume; a FreeCAD shape through a BREP file into OCP (FreeCAD's Shape.Volume
-    has only OCC's default rule)."""
-    if backend.name == "ocp":
-        return backend.volume(shape)
-    path = str(tmp_path / "shape.brep")
-    backend.write_brep(shape, path)
-    ocp = get_backend("ocp")
-    return ocp.volume(ocp.read_brep(path))
 
 
 def edge_points(backend, edge, fractions) -> np.ndarray:
