@@ -843,8 +843,9 @@ def _spherical_corner(qs, rs, sides, setback, vertex_radius, length, near, toler
                     break
             if why:
                 raise BadInputError(f"edge {k}: the transition from radius {r:g} to the vertex ball {R:g} {why} "
-                                    f"with setback {lam:g}; give a larger setback (at least {2.0 * abs(r - R):g} "
-                                    "is safe on a box) or another vertex_radius")
+                                    f"with setback {lam:g}; give a larger setback (without one the corner uses "
+                                    f"max(3 |r - R|, R) = {max(3.0 * abs(r - R), R):g} here, doubled where that "
+                                    "folds) or another vertex_radius")
             fit_err, fit_samples = max(fit_err, err), fit_samples + ns
         ana, rng, kind, cut = _edge_blend(qs[i], qs[j], others, r, sides[i], sides[j], at, length)
         edges.append(_edge_face(k, ana, rng))
