@@ -1022,11 +1022,14 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
                 p.v_range[k] = float((cq.frame.origin - cyl.frame.origin) @ cq.frame.z_dir) / float(
                     cyl.frame.z_dir @ cq.frame.z_dir)
             caps.append((cap[0], p, cq, vertex))
-        elif len(group) == 3:
-            vc = _vertex_corner(bk, [p for p, _ in group], vertex, scale, setback_of(vertex))
+        elif 3 <= len(group) <= _APEX_MAX:
+            members = [p for p, _ in group]
+            vc = (_vertex_corner(bk, members, vertex, scale, setback_of(vertex)) if len(group) == 3 else
+                  _apex_corner(bk, shape, members, vertex, scale, setback_of(vertex)))
             if corners_out is not None:
                 corners_out.append(vc)
-            for (p, k), c, far in zip(group, vc.cuts, vc.reach):
+            for p, c, far in zip(vc.plans, vc.cuts, vc.reach):
+                k = next(kk for q, kk in group if q is p)
                 cyl = p.bf.analytic
                 rel = c - cyl.frame.origin
                 t = float(rel @ cyl.frame.z_dir)
@@ -1045,20 +1048,6 @@ def _build(bk: Any, shape: Any, plans: Sequence[_Plan], scale: float, setback: A
                 # run past the mitre plane across the whole section, then cut there
                 p.v_range[k] = t + toward * 4.0 * p.radius / abs(float(z @ n))
                 mitres.append((p, plane))
-        elif len(group) <= _APEX_MAX:
-            vc = _apex_corner(bk, shape, [p for p, _ in group], vertex, scale, setback_of(vertex))
-            if corners_out is not None:
-                corners_out.append(vc)
-            for p, c, far in zip(vc.plans, vc.cuts, vc.reach):
-                k = next(kk for q, kk in group if q is p)
-                cyl = p.bf.analytic
-                rel = c - cyl.frame.origin
-                t = float(rel @ cyl.frame.z_dir)
-                if float(np.linalg.norm(rel - t * cyl.frame.z_dir)) > tol_pt:
-                    raise UnsupportedError(f"{p.name}: the corner ball at {_fmt(vertex)} is not on its spine")
-                p.v_range[k] = t
-                reach[(p.index, k)] = far
-            vertex_corners.append(vc)
         else:
             raise UnsupportedError(f"{', '.join(p.name for p, _ in group)} meet at {_fmt(vertex)}: "
                                    f"{len(group)} blended edges at a vertex (at most {_APEX_MAX} are handled so far)")
